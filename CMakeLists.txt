@@ -1,0 +1,79 @@
+cmake_minimum_required(VERSION 3.16)
+project(grainstate VERSION 0.1.0 LANGUAGES C CXX)
+
+# ---- options (ArborX style: one place, documented) -------------------------------------------
+option(GRAINSTATE_ENABLE_TESTS "Build the GoogleTest suite" ON)
+option(GRAINSTATE_ENABLE_BENCH "Build the benchmarks in bench/" ON)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# Kokkos: a user's -DKokkos_ROOT wins (e.g. Kokkos >= 4.7 with CUDA); tools/provision.sh builds one
+# with OpenMP + Serial into $HOME/.cache/grainstate/kokkos-openmp otherwise.
+list(APPEND CMAKE_PREFIX_PATH "$ENV{HOME}/.cache/grainstate/kokkos-openmp")
+if(DEFINED ENV{GRAINSTATE_DEPS})
+  list(APPEND CMAKE_PREFIX_PATH "$ENV{GRAINSTATE_DEPS}/kokkos-openmp")
+endif()
+find_package(Kokkos 3.4 REQUIRED)
+message(STATUS "grainstate: Kokkos ${Kokkos_VERSION} devices: ${Kokkos_DEVICES}")
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+
+set(GS_WARN -Wall -Wextra -Wno-unused-parameter)
+
+# ---- kernels: device code, Kokkos only ---------------------------------------------------------
+add_library(gs_kernels
+  kernels/engine.cpp)
+target_include_directories(gs_kernels PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
+target_link_libraries(gs_kernels PUBLIC Kokkos::kokkos)
+target_compile_options(gs_kernels PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${GS_WARN}>)
+
+# ---- analysis: host code on snapshots (Eigen), no Kokkos ---------------------------------------
+add_library(gs_analysis
+  analysis/coordination.cpp
+  analysis/measurements.cpp)
+target_include_directories(gs_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/analysis
+                                              ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
+target_link_libraries(gs_analysis PUBLIC Eigen3::Eigen)
+target_compile_options(gs_analysis PRIVATE ${GS_WARN})
+
+# ---- application: scenes, run loop, IO at the edges, CLI --------------------------------------
+add_library(gs_app
+  src/scene.cpp
+  src/initial.cpp
+  src/run.cpp
+  src/io_hdf5.cpp
+  src/io_vtk.cpp
+  src/io_text.cpp)
+target_include_directories(gs_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(gs_app PUBLIC gs_kernels gs_analysis tomlplusplus::tomlplusplus fmt::fmt
+                                    nlohmann_json::nlohmann_json PRIVATE ${HDF5_C_LIBRARIES})
+target_include_directories(gs_app PRIVATE ${HDF5_C_INCLUDE_DIRS})
+target_compile_options(gs_app PRIVATE ${GS_WARN})
+target_link_libraries(gs_app PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
+
+add_executable(grainstate src/main.cpp)
+target_link_libraries(grainstate PRIVATE gs_app CLI11::CLI11)
+target_compile_options(grainstate PRIVATE ${GS_WARN})
+
+include(GNUInstallDirs)
+install(TARGETS grainstate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+if(GRAINSTATE_ENABLE_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(GRAINSTATE_ENABLE_BENCH)
+  add_subdirectory(bench)
+endif()

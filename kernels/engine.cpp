@@ -1,0 +1,316 @@
+// Engine implementation: one class template per (execution space, contact law), instantiated for every
+// backend the Kokkos install enables. All device work is here and in the headers beside it.
+#include <Kokkos_Core.hpp>
+#include <Kokkos_ScatterView.hpp>
+#include <cmath>
+#include <stdexcept>
+
+#include "grainstate/kernels/contact_forces.hpp"
+#include "grainstate/kernels/engine.hpp"
+#include "grainstate/kernels/integrator.hpp"
+#include "grainstate/kernels/neighbor_list.hpp"
+#include "grainstate/kernels/particles.hpp"
+
+namespace gs {
+// A named namespace and public members: CUDA's extended lambdas may not live in anonymous namespaces or
+// private member functions.
+namespace detail {
+
+Vec3 to_vec3(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+
+template <class Law>
+Law make_law(const MaterialParams& m);
+
+template <>
+FrictionlessHertz make_law<FrictionlessHertz>(const MaterialParams& m) {
+  // identical materials: E* = (2 (1 - nu^2) / E)^-1
+  const double e_star = m.young_modulus / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
+  return FrictionlessHertz{HertzNormal{e_star}, ViscousDamping{m.damping_ratio}, NoFriction{}};
+}
+
+template <class Space, class Law>
+class EngineImpl final : public Engine {
+  using memory_space = typename Space::memory_space;
+  using Particles = ParticleViews<Space>;
+  using Vectors = typename Particles::Vectors;
+  using Scalars = typename Particles::Scalars;
+  using IntView = typename NeighborList<Space>::IntView;
+  using ScatterForces = Kokkos::Experimental::ScatterView<double* [3], typename Vectors::array_layout,
+                                                          Space, Kokkos::Experimental::ScatterSum>;
+
+ public:
+  EngineImpl(const State& s, const EngineConfig& c, const std::string& name)
+      : name_(name), config_(c), law_(make_law<Law>(c.material)) {
+    particles_.upload(s.particles);
+    cell_.L = to_vec3(s.cell.length);
+    cell_.rate = to_vec3(s.cell.rate);
+    report_.step = s.step;
+    report_.time = s.time;
+    report_.dt = c.time_step;
+    double rmax = 0;
+    for (double r : s.particles.radius) rmax = r > rmax ? r : rmax;
+    contact_range_ = 2.0 * rmax;
+    scatter_ = ScatterForces(particles_.f);
+    rebuild();
+    compute_forces();
+    kick(0.0);
+  }
+
+  std::string backend() const override { return name_; }
+  int concurrency() const override { return Space().concurrency(); }
+  const StepReport& report() const override { return report_; }
+  void set_cell_control(const CellControl& c) override { config_.cell = c; }
+  void set_time_step(double dt) override { report_.dt = dt; }
+  void set_material(const MaterialParams& m) override {
+    config_.material = m;
+    law_ = make_law<Law>(m);
+  }
+
+  const StepReport& advance(std::int64_t n) override {
+    for (std::int64_t k = 0; k < n; ++k) {
+      step();
+      if (!report_.finite) break;
+    }
+    return report_;
+  }
+
+  State state() const override {
+    State s;
+    particles_.download(s.particles);
+    // wrap positions on the way out (the device copy is wrapped at the next list build)
+    for (auto& p : s.particles.position)
+      for (int a = 0; a < 3; ++a) p[a] -= cell_.L[a] * std::floor(p[a] / cell_.L[a]);
+    for (int a = 0; a < 3; ++a) {
+      s.cell.length[a] = cell_.L[a];
+      s.cell.rate[a] = cell_.rate[a];
+    }
+    s.time = report_.time;
+    s.step = report_.step;
+    return s;
+  }
+
+  Snapshot snapshot() const override {
+    Snapshot snap;
+    snap.state = state();
+    auto hf = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), particles_.f);
+    snap.force.resize(particles_.size());
+    for (int i = 0; i < particles_.size(); ++i)
+      for (int a = 0; a < 3; ++a) snap.force[i][a] = hf(i, a);
+    snap.contacts = extract_contacts();
+    return snap;
+  }
+
+  std::size_t device_bytes() const override {
+    auto bytes = [](const auto& v) { return v.span() * sizeof(typename std::decay_t<decltype(v)>::value_type); };
+    const auto& p = particles_;
+    std::size_t b = bytes(p.x) + bytes(p.v) + bytes(p.f) + bytes(p.radius) + bytes(p.mass) + bytes(p.id);
+    b += bytes(neighbors_.offsets) + bytes(neighbors_.neighbors) + bytes(neighbors_.reduced_at_build());
+    b += 4 * sizeof(int) * static_cast<std::size_t>(p.size());  // bins
+    // the duplicated scatter view of host backends keeps one force copy per extra thread
+    if (std::is_same<memory_space, Kokkos::HostSpace>::value)
+      b += static_cast<std::size_t>(Space().concurrency() - 1) * bytes(p.f);
+    return b;
+  }
+  double neighbor_seconds() const override { return neighbor_seconds_; }
+
+ public:  // (implementation class; see the namespace comment)
+  void rebuild() {
+    Kokkos::Timer t;
+    neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
+    neighbor_seconds_ += t.seconds();
+    report_.rebuilds = neighbors_.builds;
+  }
+
+  // Cell dynamics (host scalars only), then the device half kick + drift + remap.
+  void step() {
+    const double dt = report_.dt;
+    const double V = cell_.volume();
+    Vec3 Lnew = cell_.L, rate = cell_.rate;
+    double Ln[3], rt[3];
+    for (int a = 0; a < 3; ++a) {
+      const auto& ax = config_.cell.axis[a];
+      double r = rate[a];
+      if (ax.mode == AxisControl::Mode::Stress) {
+        const double area = V / cell_.L[a];
+        const double ldot = r * cell_.L[a] + dt * area * (report_.stress[a] - ax.value) / config_.cell.mass;
+        r = ldot / cell_.L[a];
+        const double cap = config_.cell.max_strain_rate;
+        r = r > cap ? cap : (r < -cap ? -cap : r);
+      } else {
+        r = -ax.value;
+      }
+      rt[a] = r;
+      Ln[a] = cell_.L[a] * (1.0 + r * dt);
+    }
+    Lnew = {Ln[0], Ln[1], Ln[2]};
+    rate = {rt[0], rt[1], rt[2]};
+    const Vec3 scale = {Lnew.x / cell_.L.x, Lnew.y / cell_.L.y, Lnew.z / cell_.L.z};
+    cell_.L = Lnew;
+    cell_.rate = rate;
+
+    double max_d2 = 0;
+    Kokkos::parallel_reduce("grainstate::integrate::kick_drift", Kokkos::RangePolicy<Space>(0, particles_.size()),
+                            KickDrift<Vectors, Scalars>{particles_.x, particles_.v, particles_.f, particles_.mass,
+                                                        neighbors_.reduced_at_build(), scale, cell_.L, dt},
+                            Kokkos::Max<double>(max_d2));
+    if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
+    compute_forces();
+    kick(dt);
+    report_.step += 1;
+    report_.time += dt;
+  }
+
+  void compute_forces() {
+    Kokkos::Profiling::pushRegion("grainstate::contacts");
+    Kokkos::deep_copy(particles_.f, 0.0);
+    scatter_.reset();
+    PairStats stats;
+    using Kernel = PairForces<Space, Law, Vectors, Scalars, IntView, ScatterForces>;
+    Kokkos::parallel_reduce("grainstate::contacts::hertz", Kokkos::RangePolicy<Space>(0, particles_.size()),
+                            Kernel{law_, cell_, particles_.x, particles_.v, particles_.radius, particles_.mass,
+                                   neighbors_.offsets, neighbors_.neighbors, scatter_},
+                            SumMaxReducer<kPairSums, kPairMaxes>(stats));
+    Kokkos::Experimental::contribute(particles_.f, scatter_);
+    Kokkos::Profiling::popRegion();
+    for (int k = 0; k < 6; ++k) contact_virial_[k] = stats.sum[k];
+    report_.elastic_energy = stats.sum[kElastic];
+    report_.contacts = static_cast<int>(stats.sum[kContacts]);
+    report_.dissipated_energy += stats.sum[kDampingPower] * report_.dt;
+    report_.max_overlap_ratio = stats.max[kOverlapRatio] > 0 ? stats.max[kOverlapRatio] : 0.0;
+    report_.max_contact_frequency = stats.max[kFrequency2] > 0 ? std::sqrt(stats.max[kFrequency2]) : 0.0;
+  }
+
+  void kick(double dt) {
+    KickStats stats;
+    Kokkos::parallel_reduce("grainstate::integrate::kick", Kokkos::RangePolicy<Space>(0, particles_.size()),
+                            Kick<Vectors, Scalars>{particles_.v, particles_.f, particles_.mass, dt},
+                            SumMaxReducer<kKickSums, kKickMaxes>(stats));
+    const double V = cell_.volume();
+    double ke = 0;
+    for (int k = 0; k < 6; ++k) report_.stress[k] = (contact_virial_[k] + stats.sum[k]) / V;
+    for (int k = 0; k < 3; ++k) ke += 0.5 * stats.sum[k];
+    report_.kinetic_energy = ke;
+    report_.loaded_kinetic_energy = stats.sum[kLoadedKinetic];
+    report_.max_force = std::sqrt(stats.max[kForce2] > 0 ? stats.max[kForce2] : 0.0);
+    for (int a = 0; a < 3; ++a) {
+      report_.length[a] = cell_.L[a];
+      report_.rate[a] = cell_.rate[a];
+    }
+    bool finite = stats.max[kNonFinite] <= 0.0 && std::isfinite(ke);
+    for (double s : report_.stress) finite = finite && std::isfinite(s);
+    report_.finite = finite;
+  }
+
+  std::vector<Contact> extract_contacts() const {
+    const int n = particles_.size();
+    IntView count("gs::contacts::count", n + 1);
+    auto x = particles_.x;
+    auto v = particles_.v;
+    auto r = particles_.radius;
+    auto m = particles_.mass;
+    auto offs = neighbors_.offsets;
+    auto neigh = neighbors_.neighbors;
+    const Cell cell = cell_;
+    const Law law = law_;
+    using Range = Kokkos::RangePolicy<Space>;
+    Kokkos::parallel_for("grainstate::contacts::count", Range(0, n), KOKKOS_LAMBDA(int i) {
+      int c = 0;
+      PairState p;
+      for (int k = offs(i); k < offs(i + 1); ++k) c += touching_pair(cell, x, v, r, m, i, neigh(k), p) ? 1 : 0;
+      count(i) = c;
+    });
+    exclusive_scan<Space>("grainstate::contacts::scan", count, count, n);
+    int total = 0;
+    Kokkos::deep_copy(total, Kokkos::subview(count, n));
+    Kokkos::View<int* [2], memory_space> pairs("gs::contacts::pairs", total);
+    Kokkos::View<double* [5], memory_space> data("gs::contacts::data", total);
+    Kokkos::parallel_for("grainstate::contacts::fill", Range(0, n), KOKKOS_LAMBDA(int i) {
+      int c = count(i);
+      PairState p;
+      for (int k = offs(i); k < offs(i + 1); ++k) {
+        const int j = neigh(k);
+        if (!touching_pair(cell, x, v, r, m, i, j, p)) continue;
+        pairs(c, 0) = i;
+        pairs(c, 1) = j;
+        data(c, 0) = p.geometry.overlap;
+        data(c, 1) = law.normal_force(p.geometry).force;
+        data(c, 2) = p.branch.x;
+        data(c, 3) = p.branch.y;
+        data(c, 4) = p.branch.z;
+        ++c;
+      }
+    });
+    auto hp = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pairs);
+    auto hd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), data);
+    std::vector<Contact> out(total);
+    for (int c = 0; c < total; ++c) {
+      out[c].i = hp(c, 0);
+      out[c].j = hp(c, 1);
+      out[c].overlap = hd(c, 0);
+      out[c].normal_force = hd(c, 1);
+      out[c].branch = {hd(c, 2), hd(c, 3), hd(c, 4)};
+    }
+    return out;
+  }
+
+  std::string name_;
+  EngineConfig config_;
+  Law law_;
+  Particles particles_;
+  NeighborList<Space> neighbors_;
+  ScatterForces scatter_;
+  Cell cell_{};
+  double contact_range_ = 0;
+  double contact_virial_[6] = {0, 0, 0, 0, 0, 0};
+  double neighbor_seconds_ = 0;
+  StepReport report_;
+};
+
+template <class Space>
+std::unique_ptr<Engine> make_for_space(const State& s, const EngineConfig& c, const std::string& name) {
+  if (c.material.friction > 0.0) {
+    throw std::runtime_error("material.friction > 0: the frictional contact model is not built yet (issue 3); "
+                             "set material.friction = 0");
+  }
+  return std::make_unique<EngineImpl<Space, FrictionlessHertz>>(s, c, name);
+}
+
+}  // namespace detail
+
+std::vector<std::string> available_backends() {
+  std::vector<std::string> b;
+#ifdef KOKKOS_ENABLE_SERIAL
+  b.push_back("serial");
+#endif
+#ifdef KOKKOS_ENABLE_OPENMP
+  b.push_back("openmp");
+#endif
+#ifdef KOKKOS_ENABLE_CUDA
+  b.push_back("cuda");
+#endif
+  return b;
+}
+
+std::unique_ptr<Engine> make_engine(const State& s, const EngineConfig& c) {
+  if (s.particles.size() == 0) throw std::runtime_error("the sample has no particles");
+  if (!(c.time_step > 0)) throw std::runtime_error("time step must be positive");
+  std::string b = c.backend;
+  if (b == "default") {
+    b = available_backends().back();
+  }
+#ifdef KOKKOS_ENABLE_SERIAL
+  if (b == "serial") return detail::make_for_space<Kokkos::Serial>(s, c, b);
+#endif
+#ifdef KOKKOS_ENABLE_OPENMP
+  if (b == "openmp") return detail::make_for_space<Kokkos::OpenMP>(s, c, b);
+#endif
+#ifdef KOKKOS_ENABLE_CUDA
+  if (b == "cuda") return detail::make_for_space<Kokkos::Cuda>(s, c, b);
+#endif
+  std::string list;
+  for (const auto& n : available_backends()) list += " " + n;
+  throw std::runtime_error("backend '" + c.backend + "' is not available in this Kokkos build (available:" + list +
+                           ")");
+}
+
+}  // namespace gs

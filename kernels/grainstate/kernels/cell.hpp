@@ -1,0 +1,37 @@
+#pragma once
+#include "grainstate/kernels/vec3.hpp"
+
+namespace gs {
+
+// Periodic orthorhombic cell [0,L) per axis. Trivially copyable: kernels capture it by value.
+struct Cell {
+  Vec3 L;          // edge lengths
+  Vec3 rate;       // logarithmic strain rates  Ldot / L  (affine velocity field  v = rate ⊙ x)
+
+  KOKKOS_INLINE_FUNCTION double volume() const { return L.x * L.y * L.z; }
+  KOKKOS_INLINE_FUNCTION double min_edge() const {
+    double m = L.x < L.y ? L.x : L.y;
+    return m < L.z ? m : L.z;
+  }
+  // Minimum image of a separation vector (valid while every edge exceeds twice the interaction range).
+  KOKKOS_INLINE_FUNCTION Vec3 minimum_image(Vec3 d) const {
+    using kmath::floor;
+    d.x -= L.x * floor(d.x / L.x + 0.5);
+    d.y -= L.y * floor(d.y / L.y + 0.5);
+    d.z -= L.z * floor(d.z / L.z + 0.5);
+    return d;
+  }
+  KOKKOS_INLINE_FUNCTION Vec3 wrap(Vec3 p) const {
+    using kmath::floor;
+    p.x -= L.x * floor(p.x / L.x);
+    p.y -= L.y * floor(p.y / L.y);
+    p.z -= L.z * floor(p.z / L.z);
+    // floor can return p == L after rounding; fold it back.
+    if (p.x >= L.x) p.x -= L.x;
+    if (p.y >= L.y) p.y -= L.y;
+    if (p.z >= L.z) p.z -= L.z;
+    return p;
+  }
+};
+
+}  // namespace gs

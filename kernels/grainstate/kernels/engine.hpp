@@ -1,0 +1,84 @@
+#pragma once
+// The engine's host-facing interface. Kokkos-free: the application never sees a View or a template.
+// One Engine owns the device state of one sample; make_engine picks the backend and the contact model
+// (compile-time paths: a frictionless engine has no tangential history, torques or rotations).
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "grainstate/kernels/state.hpp"
+
+namespace gs {
+
+struct MaterialParams {
+  double young_modulus = 70e9;  // Pa
+  double poisson_ratio = 0.3;
+  double damping_ratio = 0.98;  // fraction zeta of critical normal damping
+  double friction = 0.0;        // Coulomb mu (0: frictionless engine)
+};
+
+struct AxisControl {
+  enum class Mode { Stress, StrainRate };
+  Mode mode = Mode::Stress;
+  double value = 0.0;  // prescribed sigma_aa (Pa, compression > 0) or strain rate d(eps)/dt (1/s, compression > 0)
+};
+
+// Parrinello-Rahman-like cell dynamics: M dLdot_a/dt = A_a (sigma_aa,internal - sigma_aa,prescribed),
+// A_a = V / L_a; |Ldot_a / L_a| <= max_strain_rate.
+struct CellControl {
+  std::array<AxisControl, 3> axis{};
+  double mass = 1.0;             // kg
+  double max_strain_rate = 1e3;  // 1/s
+};
+
+struct EngineConfig {
+  MaterialParams material;
+  CellControl cell;
+  double skin = 0.0;       // m, Verlet skin
+  double time_step = 0.0;  // s
+  std::string backend = "default";  // serial | openmp | cuda | default
+};
+
+struct StepReport {
+  std::int64_t step = 0;
+  double time = 0, dt = 0;
+  std::array<double, 6> stress{};  // total stress, Voigt order xx yy zz yz xz xy (Pa, compression > 0)
+  double kinetic_energy = 0;       // J, fluctuating motion
+  double loaded_kinetic_energy = 0;  // J, of the particles that touch at least one other (free rattlers excluded)
+  double elastic_energy = 0;       // J, stored in contacts
+  double dissipated_energy = 0;    // J, cumulative viscous dissipation since the engine started
+  double max_force = 0;            // N, largest net force on a particle
+  double max_overlap_ratio = 0;    // largest h / (2 min(Ri, Rj))
+  double max_contact_frequency = 0;  // 1/s, largest sqrt(K_N / m*) over contacts
+  int contacts = 0;
+  int rebuilds = 0;
+  std::array<double, 3> length{};
+  std::array<double, 3> rate{};
+  bool finite = true;
+  double volume() const { return length[0] * length[1] * length[2]; }
+  double pressure() const { return (stress[0] + stress[1] + stress[2]) / 3.0; }
+};
+
+class Engine {
+ public:
+  virtual ~Engine() = default;
+  // Runs n steps (stops early, with finite = false, at the first non-finite reduction).
+  virtual const StepReport& advance(std::int64_t n) = 0;
+  virtual const StepReport& report() const = 0;
+  virtual void set_cell_control(const CellControl& c) = 0;
+  virtual void set_time_step(double dt) = 0;
+  virtual void set_material(const MaterialParams& m) = 0;
+  virtual State state() const = 0;
+  virtual Snapshot snapshot() const = 0;
+  virtual std::string backend() const = 0;
+  virtual int concurrency() const = 0;           // threads (host) or resident threads (device)
+  virtual std::size_t device_bytes() const = 0;  // memory held by the engine's Views
+  virtual double neighbor_seconds() const = 0;   // wall time spent rebuilding the list
+};
+
+std::unique_ptr<Engine> make_engine(const State& initial, const EngineConfig& config);
+std::vector<std::string> available_backends();
+
+}  // namespace gs

@@ -1,0 +1,64 @@
+#pragma once
+// Velocity Verlet in a deforming periodic cell. Velocities are fluctuations about the affine flow
+// rate ⊙ x; positions are remapped affinely when the cell changes (x -> x ⊙ L_new / L_old).
+#include "grainstate/kernels/cell.hpp"
+#include "grainstate/kernels/reducers.hpp"
+
+namespace gs {
+
+// First half kick, drift, affine remap; reduces the largest displacement since the last list build.
+template <class Vectors, class Scalars>
+struct KickDrift {
+  Vectors x, v;
+  typename Vectors::const_type f;
+  Scalars mass;
+  typename Vectors::const_type s_build;  // reduced positions at the last neighbour build
+  Vec3 scale;                            // L_new / L_old
+  Vec3 L;                                // L_new
+  double dt;
+
+  KOKKOS_INLINE_FUNCTION void operator()(int i, double& max_d2) const {
+    const double h = 0.5 * dt / mass(i);
+    Vec3 vi = load3(v, i) + h * load3(f, i);
+    store3(v, i, vi);
+    const Vec3 xi = hadamard(load3(x, i) + dt * vi, scale);
+    store3(x, i, xi);
+    const Vec3 d = {xi.x - L.x * s_build(i, 0), xi.y - L.y * s_build(i, 1), xi.z - L.z * s_build(i, 2)};
+    const double d2 = norm2(d);
+    if (d2 > max_d2) max_d2 = d2;
+  }
+};
+
+enum KickSum { kKxx, kKyy, kKzz, kKyz, kKxz, kKxy, kLoadedKinetic, kKickSums };
+enum KickMax { kForce2, kNonFinite, kKickMaxes };
+using KickStats = SumMax<kKickSums, kKickMaxes>;
+
+// Second half kick; reduces the kinetic stress (times V), the kinetic energy of particles in contact
+// and the largest net force.
+template <class Vectors, class Scalars>
+struct Kick {
+  Vectors v;
+  typename Vectors::const_type f;
+  Scalars mass;
+  double dt;
+
+  KOKKOS_INLINE_FUNCTION void operator()(int i, KickStats& acc) const {
+    const double m = mass(i);
+    const Vec3 fi = load3(f, i);
+    const Vec3 vi = load3(v, i) + (0.5 * dt / m) * fi;
+    store3(v, i, vi);
+    acc.sum[kKxx] += m * vi.x * vi.x;
+    acc.sum[kKyy] += m * vi.y * vi.y;
+    acc.sum[kKzz] += m * vi.z * vi.z;
+    acc.sum[kKyz] += m * vi.y * vi.z;
+    acc.sum[kKxz] += m * vi.x * vi.z;
+    acc.sum[kKxy] += m * vi.x * vi.y;
+    const double f2 = norm2(fi);
+    // kinetic energy of particles that touch something (exactly zero force: no contact at all)
+    if (f2 > 0.0) acc.sum[kLoadedKinetic] += 0.5 * m * norm2(vi);
+    if (f2 > acc.max[kForce2]) acc.max[kForce2] = f2;
+    if (!(kmath::isfinite(f2) && kmath::isfinite(norm2(vi)))) acc.max[kNonFinite] = 1.0;
+  }
+};
+
+}  // namespace gs

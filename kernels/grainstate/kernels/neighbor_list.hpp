@@ -1,0 +1,198 @@
+#pragma once
+// Half Verlet list (pairs i < j, stored under i) in CSR form, built from a cell binning:
+// bin count -> scan -> fill, then neighbour count -> scan -> fill (Cabana style). Deterministic:
+// particles inside a bin are ordered by index, so the same input gives the same list at any thread count.
+#include <stdexcept>
+#include <string>
+
+#include "grainstate/kernels/cell.hpp"
+
+namespace gs {
+
+// out(k) = sum_{m<k} in(m) for k <= n (in place allowed); in(n) is ignored.
+template <class Space, class IntView>
+void exclusive_scan(const char* label, const IntView& in, const IntView& out, int n) {
+  Kokkos::parallel_scan(
+      label, Kokkos::RangePolicy<Space>(0, n + 1), KOKKOS_LAMBDA(int k, int& partial, bool final) {
+        const int v = k < n ? in(k) : 0;
+        if (final) out(k) = partial;
+        partial += v;
+      });
+}
+
+// Visits every j > i within the cutoff of particle i, in a deterministic order; calls emit(rank, j).
+template <class Vectors, class IntView>
+struct BinVisitor {
+  Vectors x;
+  IntView bin_of, bin_start, bin_items;
+  Cell cell;
+  double rc2;
+  int nbx, nby, nbz;
+
+  template <class Emit>
+  KOKKOS_INLINE_FUNCTION int operator()(int i, Emit&& emit) const {
+    const Vec3 xi = load3(x, i);
+    const int b = bin_of(i);
+    const int bx = b % nbx, by = (b / nbx) % nby, bz = b / (nbx * nby);
+    const int rx = nbx >= 3 ? 1 : 0, ry = nby >= 3 ? 1 : 0, rz = nbz >= 3 ? 1 : 0;
+    int found = 0;
+    for (int dz = -rz; dz <= rz; ++dz)
+      for (int dy = -ry; dy <= ry; ++dy)
+        for (int dx = -rx; dx <= rx; ++dx) {
+          const int cx = (bx + dx + nbx) % nbx, cy = (by + dy + nby) % nby, cz = (bz + dz + nbz) % nbz;
+          const int c = (cz * nby + cy) * nbx + cx;
+          for (int k = bin_start(c); k < bin_start(c + 1); ++k) {
+            const int j = bin_items(k);
+            if (j <= i) continue;
+            const Vec3 d = cell.minimum_image(load3(x, j) - xi);
+            if (norm2(d) < rc2) emit(found++, j);
+          }
+        }
+    return found;
+  }
+};
+
+template <class Space>
+class NeighborList {
+ public:
+  using memory_space = typename Space::memory_space;
+  using IntView = Kokkos::View<int*, memory_space>;
+
+  IntView offsets;    // N + 1
+  IntView neighbors;  // offsets(N) entries
+  double cutoff = 0;  // centre distance below which a pair is listed
+  double skin = 0;    // cutoff - largest contact distance
+  int builds = 0;
+
+  // Rebuild criterion: a listed-out pair may have come into contact once
+  //   2 max|L ⊙ (s - s_build)| + max_a |1 - L_a / L_build,a| * cutoff  >=  skin.
+  bool needs_rebuild(double max_displacement, const Cell& cell) const {
+    if (builds == 0) return true;
+    double strain = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double e = 1.0 - cell.L[a] / L_build_[a];
+      strain = e > strain ? e : (-e > strain ? -e : strain);
+    }
+    return 2.0 * max_displacement + strain * cutoff >= skin;
+  }
+  const Kokkos::View<double* [3], memory_space>& reduced_at_build() const { return s_build_; }
+  const Vec3& lengths_at_build() const { return L_build_; }
+
+  // Wraps x into the cell, bins it, and lists every pair closer than `cutoff`.
+  template <class Vectors>
+  void build(const Vectors& x, const Cell& cell, double contact_range, double skin_length) {
+    Kokkos::Profiling::pushRegion("grainstate::neighbors::build");
+    skin = skin_length;
+    cutoff = contact_range + skin_length;
+    const int n = static_cast<int>(x.extent(0));
+    for (int a = 0; a < 3; ++a) {
+      if (cell.L[a] < 2.0 * cutoff) {
+        throw std::runtime_error(
+            "cell edge " + std::to_string(a + 1) + " = " + std::to_string(cell.L[a]) +
+            " m is shorter than twice the interaction range " + std::to_string(2 * cutoff) +
+            " m: the sample is too small for minimum-image periodicity (use more particles)");
+      }
+    }
+    int nb[3];
+    for (int a = 0; a < 3; ++a) {
+      nb[a] = static_cast<int>(cell.L[a] / cutoff);
+      if (nb[a] < 3) nb[a] = 1;  // one bin along the axis; the minimum image does the rest
+    }
+    const int nbins = nb[0] * nb[1] * nb[2];
+    if (static_cast<int>(bin_count_.extent(0)) < nbins + 1) {
+      bin_count_ = IntView("gs::neighbors::bin_count", nbins + 1);
+      bin_start_ = IntView("gs::neighbors::bin_start", nbins + 1);
+    }
+    if (static_cast<int>(bin_of_.extent(0)) != n) {
+      bin_of_ = IntView("gs::neighbors::bin_of", n);
+      bin_items_ = IntView("gs::neighbors::bin_items", n);
+      offsets = IntView("gs::neighbors::offsets", n + 1);
+      s_build_ = Kokkos::View<double* [3], memory_space>("gs::neighbors::s_build", n);
+    }
+    Kokkos::deep_copy(bin_count_, 0);
+
+    auto bin_of = bin_of_;
+    auto bin_count = bin_count_;
+    auto bin_start = bin_start_;
+    auto bin_items = bin_items_;
+    auto s_build = s_build_;
+    const int nbx = nb[0], nby = nb[1], nbz = nb[2];
+    using Range = Kokkos::RangePolicy<Space>;
+
+    Kokkos::parallel_for(
+        "grainstate::neighbors::bin", Range(0, n), KOKKOS_LAMBDA(int i) {
+          Vec3 p = cell.wrap(load3(x, i));
+          store3(x, i, p);
+          s_build(i, 0) = p.x / cell.L.x;
+          s_build(i, 1) = p.y / cell.L.y;
+          s_build(i, 2) = p.z / cell.L.z;
+          int bx = static_cast<int>(s_build(i, 0) * nbx);
+          int by = static_cast<int>(s_build(i, 1) * nby);
+          int bz = static_cast<int>(s_build(i, 2) * nbz);
+          bx = bx < nbx ? bx : nbx - 1;
+          by = by < nby ? by : nby - 1;
+          bz = bz < nbz ? bz : nbz - 1;
+          const int b = (bz * nby + by) * nbx + bx;
+          bin_of(i) = b;
+          Kokkos::atomic_add(&bin_count(b), 1);
+        });
+    exclusive_scan<Space>("grainstate::neighbors::bin_scan", bin_count, bin_start, nbins);
+    Kokkos::deep_copy(bin_count, 0);
+    Kokkos::parallel_for(
+        "grainstate::neighbors::bin_fill", Range(0, n), KOKKOS_LAMBDA(int i) {
+          const int b = bin_of(i);
+          const int slot = Kokkos::atomic_fetch_add(&bin_count(b), 1);
+          bin_items(bin_start(b) + slot) = i;
+        });
+    Kokkos::parallel_for(
+        "grainstate::neighbors::bin_sort", Range(0, nbins), KOKKOS_LAMBDA(int b) {
+          // insertion sort: bins hold a handful of particles
+          const int s = bin_start(b), e = bin_start(b + 1);
+          for (int k = s + 1; k < e; ++k) {
+            const int v = bin_items(k);
+            int m = k - 1;
+            while (m >= s && bin_items(m) > v) {
+              bin_items(m + 1) = bin_items(m);
+              --m;
+            }
+            bin_items(m + 1) = v;
+          }
+        });
+
+    const double rc2 = cutoff * cutoff;
+    auto offs = offsets;
+    const BinVisitor<Vectors, IntView> visit{x, bin_of, bin_start, bin_items, cell, rc2, nbx, nby, nbz};
+    Kokkos::parallel_for(
+        "grainstate::neighbors::count", Range(0, n), KOKKOS_LAMBDA(int i) {
+          offs(i) = visit(i, [](int, int) {});
+        });
+    exclusive_scan<Space>("grainstate::neighbors::scan", offs, offs, n);
+    int total = 0;
+    Kokkos::deep_copy(total, Kokkos::subview(offs, n));
+    if (static_cast<int>(neighbors.extent(0)) < total) {
+      neighbors = IntView("gs::neighbors::list", total + total / 8 + 16);
+    }
+    auto neigh = neighbors;
+    Kokkos::parallel_for(
+        "grainstate::neighbors::fill", Range(0, n), KOKKOS_LAMBDA(int i) {
+          const int base = offs(i);
+          visit(i, [&](int r, int j) { neigh(base + r) = j; });
+        });
+    L_build_ = cell.L;
+    ++builds;
+    Kokkos::Profiling::popRegion();
+  }
+
+  int pair_count() const {
+    int total = 0;
+    Kokkos::deep_copy(total, Kokkos::subview(offsets, offsets.extent(0) - 1));
+    return total;
+  }
+
+ private:
+  IntView bin_of_, bin_count_, bin_start_, bin_items_;
+  Kokkos::View<double* [3], memory_space> s_build_;
+  Vec3 L_build_{};
+};
+
+}  // namespace gs

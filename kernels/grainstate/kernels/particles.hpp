@@ -1,0 +1,71 @@
+#pragma once
+// The one owner of particle data on the device: a struct of Views. Kernels take the Views they need,
+// never this struct.
+#include <cstdint>
+
+#include "grainstate/kernels/compat.hpp"
+#include "grainstate/kernels/state.hpp"
+
+namespace gs {
+
+template <class Space>
+struct ParticleViews {
+  using memory_space = typename Space::memory_space;
+  using Vectors = Kokkos::View<double* [3], memory_space>;
+  using Scalars = Kokkos::View<double*, memory_space>;
+
+  Vectors x, v, f;            // position, velocity (fluctuation), net force
+  Scalars radius, mass;
+  Kokkos::View<std::int64_t*, memory_space> id;
+
+  int size() const { return static_cast<int>(x.extent(0)); }
+
+  explicit ParticleViews(int n = 0)
+      : x("gs::x", n), v("gs::v", n), f("gs::f", n), radius("gs::radius", n), mass("gs::mass", n),
+        id("gs::id", n) {}
+
+  void upload(const ParticleData& p) {
+    const int n = static_cast<int>(p.size());
+    *this = ParticleViews(n);
+    auto hx = Kokkos::create_mirror_view(x);
+    auto hv = Kokkos::create_mirror_view(v);
+    auto hr = Kokkos::create_mirror_view(radius);
+    auto hm = Kokkos::create_mirror_view(mass);
+    auto hid = Kokkos::create_mirror_view(id);
+    for (int i = 0; i < n; ++i) {
+      for (int a = 0; a < 3; ++a) {
+        hx(i, a) = p.position[i][a];
+        hv(i, a) = p.velocity[i][a];
+      }
+      hr(i) = p.radius[i];
+      hm(i) = p.mass[i];
+      hid(i) = p.id[i];
+    }
+    Kokkos::deep_copy(x, hx);
+    Kokkos::deep_copy(v, hv);
+    Kokkos::deep_copy(radius, hr);
+    Kokkos::deep_copy(mass, hm);
+    Kokkos::deep_copy(id, hid);
+  }
+
+  void download(ParticleData& p) const {
+    const int n = size();
+    p.resize(n);
+    auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x);
+    auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v);
+    auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), radius);
+    auto hm = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), mass);
+    auto hid = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), id);
+    for (int i = 0; i < n; ++i) {
+      for (int a = 0; a < 3; ++a) {
+        p.position[i][a] = hx(i, a);
+        p.velocity[i][a] = hv(i, a);
+      }
+      p.radius[i] = hr(i);
+      p.mass[i] = hm(i);
+      p.id[i] = hid(i);
+    }
+  }
+};
+
+}  // namespace gs

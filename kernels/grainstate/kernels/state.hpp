@@ -1,0 +1,56 @@
+#pragma once
+// Plain host-side types exchanged between the engine, the analysis and the IO layer. No Kokkos here.
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace gs {
+
+using Vec3d = std::array<double, 3>;
+
+struct ParticleData {
+  std::vector<std::int64_t> id;  // stable identity (contact history is keyed by it)
+  std::vector<Vec3d> position;   // m, wrapped into the cell
+  std::vector<Vec3d> velocity;   // m/s, fluctuation about the affine cell flow
+  std::vector<double> radius;    // m
+  std::vector<double> mass;      // kg
+  std::size_t size() const { return id.size(); }
+  void resize(std::size_t n) {
+    id.resize(n);
+    position.resize(n);
+    velocity.resize(n);
+    radius.resize(n);
+    mass.resize(n);
+  }
+};
+
+struct CellState {
+  Vec3d length{1, 1, 1};     // m
+  Vec3d rate{0, 0, 0};       // 1/s, dL/dt / L
+  double volume() const { return length[0] * length[1] * length[2]; }
+};
+
+// Everything a later stage needs to continue from (frictionless: no contact history).
+struct State {
+  CellState cell;
+  ParticleData particles;
+  double time = 0.0;
+  std::int64_t step = 0;
+};
+
+// One contact of the current configuration, as seen from particle index i < j.
+struct Contact {
+  int i = 0, j = 0;
+  double overlap = 0;      // h = Ri + Rj - |branch|, m
+  double normal_force = 0; // N, elastic + viscous, >= 0
+  Vec3d branch{};          // from centre i to centre j (minimum image), m
+};
+
+struct Snapshot {
+  State state;
+  std::vector<Contact> contacts;
+  std::vector<Vec3d> force;  // net force per particle, N
+};
+
+}  // namespace gs

@@ -1,0 +1,29 @@
+#pragma once
+#include "grainstate/kernels/state.hpp"
+#include "grainstate/scene.hpp"
+
+namespace gs {
+
+// A random granular gas: non-overlapping spheres at the scene's initial solid fraction in a cubic cell,
+// by random sequential insertion (seeded, platform-independent random numbers).
+State make_granular_gas(const SampleParams& p);
+
+// Portable random numbers (std:: distributions differ between standard libraries).
+class Random {
+ public:
+  explicit Random(std::uint64_t seed) : s_(seed ? seed : 0x9E3779B97F4A7C15ull) {}
+  std::uint64_t next() {  // splitmix64
+    std::uint64_t z = (s_ += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+  double normal();
+  std::uint64_t state() const { return s_; }
+
+ private:
+  std::uint64_t s_;
+};
+
+}  // namespace gs

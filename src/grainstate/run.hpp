@@ -1,0 +1,53 @@
+#pragma once
+// The run loop: a scene's stages on one engine, with the stage controller (equilibrium, budget,
+// blow-up), progress output and IO at intervals.
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "grainstate/analysis/measurements.hpp"
+#include "grainstate/kernels/engine.hpp"
+#include "grainstate/scene.hpp"
+
+namespace gs {
+
+struct RunError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct RunOptions {
+  std::string out_dir;         // empty: write nothing (tests)
+  bool progress = true;        // progress lines on stderr
+  std::string backend;         // overrides numerics.backend when set
+};
+
+struct StageResult {
+  std::string name;
+  std::int64_t steps = 0;
+  bool equilibrium = false;
+  double wall_seconds = 0;
+};
+
+struct RunResult {
+  Snapshot final;
+  analysis::Measurements measurements;
+  std::vector<StageResult> stages;
+  bool equilibrium = false;  // of the last stage
+  std::int64_t steps = 0;
+  double wall_seconds = 0;
+  nlohmann::json summary;
+};
+
+RunResult run_scene(const Scene& scene, const RunOptions& options);
+
+// Time step from the stiffest contact: factor / max(omega observed, omega at a contact force of
+// 10 a^2 P), omega = sqrt(K_N / m*).
+double stable_time_step(const Scene& scene, const ParticleData& p, double pressure, double omega_observed);
+
+// The JSON of the measurements (what `grainstate analyze` prints, and part of summary.json).
+nlohmann::json measurements_json(const analysis::Measurements& m);
+
+// Friction decides the rattler rule: 4 contacts frictionless, 2 frictional.
+inline int backbone_min_contacts(double friction) { return friction > 0 ? 2 : 4; }
+
+}  // namespace gs

@@ -1,0 +1,77 @@
+#pragma once
+// Scene files: TOML text -> validated, unit-checked parameters. Every key is documented in
+// docs/scene.md; unknown keys, wrong types and out-of-range values are errors that name the key.
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace gs {
+
+struct SceneError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct SampleParams {
+  int particles = 4000;
+  double diameter = 1e-3;       // m, mean diameter
+  double polydispersity = 0.0;  // relative half-width of a uniform diameter distribution, [0, 0.5)
+  double density = 2500.0;      // kg/m^3
+  double solid_fraction = 0.30; // initial granular gas
+  double velocity = 0.0;        // m/s, RMS of random initial velocities (per component)
+  std::uint64_t seed = 1;
+};
+
+struct MaterialSection {
+  double young_modulus = 70e9;
+  double poisson_ratio = 0.3;
+  double damping_ratio = 0.98;
+  double friction = 0.0;
+};
+
+struct NumericsParams {
+  double time_step_factor = 0.1;    // dt = factor / max sqrt(K_N / m*)
+  double skin = 0.1;                // Verlet skin / largest diameter
+  double cell_mass_factor = 1.0;    // cell inertia M / total particle mass
+  double max_inertia_number = 1e-2; // caps |dL/dt| / L at I sqrt(a P / m)
+  double max_overlap = 0.1;         // blow-up: largest h / diameter allowed
+  std::string backend = "default";
+};
+
+struct EquilibriumParams {
+  double force_tolerance = 1e-4;    // max |F_i| <= tol a^2 P
+  double stress_tolerance = 1e-4;   // |sigma_aa - target| <= tol P (controlled components)
+  double kinetic_tolerance = 1e-6;  // KE (particles in contact) <= tol * elastic energy in the contacts
+  int check_interval = 100;         // steps between checks
+};
+
+struct StageParams {
+  std::string type = "compress";  // compress: isotropic stress control to `pressure`
+  std::string name;
+  double pressure = 1e4;          // Pa
+  std::int64_t max_steps = 2000000;
+};
+
+struct OutputParams {
+  std::int64_t log_interval = 1000;  // steps between log.csv rows
+  std::int64_t vtk_interval = 0;     // steps between VTK frames (0: final state only)
+  double progress_seconds = 2.0;     // seconds between progress lines (0: none)
+};
+
+struct Scene {
+  std::string name = "scene";
+  std::string source_text;  // the TOML as given, after overrides (stored in state.h5)
+  SampleParams sample;
+  MaterialSection material;
+  NumericsParams numerics;
+  EquilibriumParams equilibrium;
+  std::vector<StageParams> stages;
+  OutputParams output;
+};
+
+// Reads, applies `key=value` overrides (e.g. "sample.particles=1000", "stages.0.pressure=2e4"), validates.
+Scene load_scene(const std::string& path, const std::vector<std::string>& overrides = {});
+Scene parse_scene(const std::string& text, const std::string& origin,
+                  const std::vector<std::string>& overrides = {});
+
+}  // namespace gs

@@ -1,0 +1,98 @@
+#include "grainstate/initial.hpp"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <stdexcept>
+
+namespace gs {
+
+double Random::normal() {
+  double u1 = uniform();
+  while (u1 <= 0.0) u1 = uniform();
+  const double u2 = uniform();
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+}
+
+State make_granular_gas(const SampleParams& p) {
+  Random rng(p.seed);
+  const int n = p.particles;
+  State s;
+  s.particles.resize(n);
+  double solid = 0, dmax = 0;
+  for (int i = 0; i < n; ++i) {
+    const double d = p.diameter * (1.0 + p.polydispersity * (2.0 * rng.uniform() - 1.0));
+    s.particles.id[i] = i;
+    s.particles.radius[i] = 0.5 * d;
+    s.particles.mass[i] = p.density * M_PI * d * d * d / 6.0;
+    solid += M_PI * d * d * d / 6.0;
+    dmax = std::max(dmax, d);
+  }
+  const double L = std::cbrt(solid / p.solid_fraction);
+  s.cell.length = {L, L, L};
+
+  // Grid of bins at least one largest diameter wide; each bin lists the particles placed in it.
+  const int nb = std::max(1, static_cast<int>(L / dmax));
+  const double w = L / nb;
+  std::vector<std::vector<int>> bins(static_cast<std::size_t>(nb) * nb * nb);
+  auto bin = [&](int a, int b, int c) -> std::vector<int>& {
+    a = (a % nb + nb) % nb;
+    b = (b % nb + nb) % nb;
+    c = (c % nb + nb) % nb;
+    return bins[(static_cast<std::size_t>(c) * nb + b) * nb + a];
+  };
+  const long max_tries = 200000;
+  for (int i = 0; i < n; ++i) {
+    bool placed = false;
+    for (long t = 0; t < max_tries && !placed; ++t) {
+      Vec3d x = {L * rng.uniform(), L * rng.uniform(), L * rng.uniform()};
+      const int bx = std::min(nb - 1, static_cast<int>(x[0] / w));
+      const int by = std::min(nb - 1, static_cast<int>(x[1] / w));
+      const int bz = std::min(nb - 1, static_cast<int>(x[2] / w));
+      bool ok = true;
+      const int r = nb >= 3 ? 1 : 0;
+      for (int dz = -r; dz <= r && ok; ++dz)
+        for (int dy = -r; dy <= r && ok; ++dy)
+          for (int dx = -r; dx <= r && ok; ++dx) {
+            if (nb < 3 && (dx || dy || dz)) continue;
+            for (int j : (nb >= 3 ? bin(bx + dx, by + dy, bz + dz) : bins[0])) {
+              double d2 = 0;
+              for (int a = 0; a < 3; ++a) {
+                double dd = s.particles.position[j][a] - x[a];
+                dd -= L * std::round(dd / L);
+                d2 += dd * dd;
+              }
+              const double c = s.particles.radius[i] + s.particles.radius[j];
+              if (d2 < c * c) {
+                ok = false;
+                break;
+              }
+            }
+          }
+      if (ok) {
+        s.particles.position[i] = x;
+        (nb >= 3 ? bin(bx, by, bz) : bins[0]).push_back(i);
+        placed = true;
+      }
+    }
+    if (!placed)
+      throw std::runtime_error(fmt::format(
+          "could not place particle {} of {} without overlap at sample.solid_fraction = {}: lower it", i + 1, n,
+          p.solid_fraction));
+  }
+  // random velocities with zero total momentum
+  Vec3d mom{0, 0, 0};
+  double mtot = 0;
+  for (int i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      s.particles.velocity[i][a] = p.velocity * rng.normal();
+      mom[a] += s.particles.mass[i] * s.particles.velocity[i][a];
+    }
+    mtot += s.particles.mass[i];
+  }
+  for (int i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) s.particles.velocity[i][a] -= mom[a] / mtot;
+  return s;
+}
+
+}  // namespace gs

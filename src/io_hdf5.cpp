@@ -1,0 +1,255 @@
+// HDF5 state files. Layout (format "grainstate-state", version 1):
+//   /            attrs: format, version, time, step, stage, scene_toml, parameters
+//   /cell        length[3], rate[3]
+//   /particles   id[N] (int64), position[N][3], velocity[N][3], force[N][3], radius[N], mass[N]
+//   /contacts    pairs[Nc][2] (int32, particle indices), overlap[Nc], normal_force[Nc], branch[Nc][3]
+#include <hdf5.h>
+#include <fmt/format.h>
+
+#include <filesystem>
+
+#include "grainstate/io.hpp"
+
+namespace gs {
+namespace {
+
+constexpr const char* kFormat = "grainstate-state";
+constexpr int kVersion = 1;
+
+struct Handle {  // closes any HDF5 id
+  hid_t id;
+  herr_t (*close)(hid_t);
+  ~Handle() {
+    if (id >= 0) close(id);
+  }
+  operator hid_t() const { return id; }
+};
+
+void check(herr_t e, const std::string& what) {
+  if (e < 0) throw IoError(what);
+}
+
+void quiet_hdf5() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+template <class T>
+hid_t h5type();
+template <>
+hid_t h5type<double>() { return H5T_NATIVE_DOUBLE; }
+template <>
+hid_t h5type<int>() { return H5T_NATIVE_INT; }
+template <>
+hid_t h5type<std::int64_t>() { return H5T_NATIVE_INT64; }
+
+template <class T>
+void write_dataset(hid_t group, const char* name, const T* data, hsize_t rows, hsize_t cols) {
+  hsize_t dims[2] = {rows, cols};
+  Handle space{H5Screate_simple(cols > 1 ? 2 : 1, dims, nullptr), H5Sclose};
+  Handle ds{H5Dcreate2(group, name, h5type<T>(), space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose};
+  if (ds < 0) throw IoError(fmt::format("cannot create dataset '{}'", name));
+  if (rows * cols > 0) check(H5Dwrite(ds, h5type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), name);
+}
+
+void write_string_attr(hid_t obj, const char* name, const std::string& value) {
+  Handle type{H5Tcopy(H5T_C_S1), H5Tclose};
+  H5Tset_size(type, value.empty() ? 1 : value.size());
+  H5Tset_strpad(type, H5T_STR_NULLPAD);
+  Handle space{H5Screate(H5S_SCALAR), H5Sclose};
+  Handle attr{H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose};
+  const std::string v = value.empty() ? std::string(1, '\0') : value;
+  check(H5Awrite(attr, type, v.data()), name);
+}
+
+template <class T>
+void write_scalar_attr(hid_t obj, const char* name, T value) {
+  Handle space{H5Screate(H5S_SCALAR), H5Sclose};
+  Handle attr{H5Acreate2(obj, name, h5type<T>(), space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose};
+  check(H5Awrite(attr, h5type<T>(), &value), name);
+}
+
+// Readers throw naming the file and the object.
+class Reader {
+ public:
+  Reader(hid_t file, std::string path) : file_(file), path_(std::move(path)) {}
+
+  template <class T>
+  std::vector<T> dataset(const std::string& name, hsize_t cols, hsize_t* rows_out) const {
+    Handle ds{H5Dopen2(file_, name.c_str(), H5P_DEFAULT), H5Dclose};
+    if (ds < 0) fail("missing dataset '" + name + "'");
+    Handle space{H5Dget_space(ds), H5Sclose};
+    hsize_t dims[2] = {0, 1};
+    const int rank = H5Sget_simple_extent_dims(space, dims, nullptr);
+    if (rank < 1 || rank > 2 || (rank == 2 && dims[1] != cols) || (rank == 1 && cols != 1))
+      fail("dataset '" + name + "' has the wrong shape");
+    std::vector<T> out(dims[0] * cols);
+    if (!out.empty() && H5Dread(ds, h5type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+      fail("cannot read dataset '" + name + "' (truncated file?)");
+    if (rows_out) *rows_out = dims[0];
+    return out;
+  }
+
+  std::string string_attr(const char* name, bool required = true) const {
+    if (H5Aexists(file_, name) <= 0) {
+      if (required) fail(std::string("missing attribute '") + name + "'");
+      return {};
+    }
+    Handle attr{H5Aopen(file_, name, H5P_DEFAULT), H5Aclose};
+    Handle type{H5Aget_type(attr), H5Tclose};
+    const std::size_t n = H5Tget_size(type);
+    std::string s(n, '\0');
+    Handle mem{H5Tcopy(H5T_C_S1), H5Tclose};
+    H5Tset_size(mem, n);
+    H5Tset_strpad(mem, H5T_STR_NULLPAD);
+    if (H5Aread(attr, mem, s.data()) < 0) fail(std::string("cannot read attribute '") + name + "'");
+    while (!s.empty() && s.back() == '\0') s.pop_back();
+    return s;
+  }
+
+  template <class T>
+  T scalar_attr(const char* name) const {
+    if (H5Aexists(file_, name) <= 0) fail(std::string("missing attribute '") + name + "'");
+    Handle attr{H5Aopen(file_, name, H5P_DEFAULT), H5Aclose};
+    T v{};
+    if (H5Aread(attr, h5type<T>(), &v) < 0) fail(std::string("cannot read attribute '") + name + "'");
+    return v;
+  }
+
+  [[noreturn]] void fail(const std::string& what) const {
+    throw IoError(fmt::format("state file '{}': {}", path_, what));
+  }
+
+ private:
+  hid_t file_;
+  std::string path_;
+};
+
+}  // namespace
+
+void write_state(const std::string& path, const Snapshot& s, const StateFileInfo& info) {
+  quiet_hdf5();
+  const std::string tmp = path + ".tmp";
+  {
+    Handle file{H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose};
+    if (file < 0) throw IoError(fmt::format("cannot create '{}'", tmp));
+    write_string_attr(file, "format", kFormat);
+    write_scalar_attr<int>(file, "version", kVersion);
+    write_scalar_attr<double>(file, "time", s.state.time);
+    write_scalar_attr<std::int64_t>(file, "step", s.state.step);
+    write_string_attr(file, "stage", info.stage);
+    write_string_attr(file, "scene_toml", info.scene_toml);
+    write_string_attr(file, "parameters", info.parameters);
+
+    Handle cell{H5Gcreate2(file, "cell", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose};
+    write_dataset(cell, "length", s.state.cell.length.data(), 3, 1);
+    write_dataset(cell, "rate", s.state.cell.rate.data(), 3, 1);
+
+    const auto& p = s.state.particles;
+    const hsize_t n = p.size();
+    Handle part{H5Gcreate2(file, "particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose};
+    write_dataset(part, "id", p.id.data(), n, 1);
+    write_dataset(part, "position", p.position.data()->data(), n, 3);
+    write_dataset(part, "velocity", p.velocity.data()->data(), n, 3);
+    std::vector<Vec3d> force = s.force;
+    force.resize(n, Vec3d{0, 0, 0});
+    write_dataset(part, "force", force.data()->data(), n, 3);
+    write_dataset(part, "radius", p.radius.data(), n, 1);
+    write_dataset(part, "mass", p.mass.data(), n, 1);
+
+    const hsize_t nc = s.contacts.size();
+    std::vector<int> pairs(2 * nc);
+    std::vector<double> overlap(nc), fn(nc), branch(3 * nc);
+    for (hsize_t c = 0; c < nc; ++c) {
+      const auto& k = s.contacts[c];
+      pairs[2 * c] = k.i;
+      pairs[2 * c + 1] = k.j;
+      overlap[c] = k.overlap;
+      fn[c] = k.normal_force;
+      for (int a = 0; a < 3; ++a) branch[3 * c + a] = k.branch[a];
+    }
+    Handle con{H5Gcreate2(file, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose};
+    write_dataset(con, "pairs", pairs.data(), nc, 2);
+    write_dataset(con, "overlap", overlap.data(), nc, 1);
+    write_dataset(con, "normal_force", fn.data(), nc, 1);
+    write_dataset(con, "branch", branch.data(), nc, 3);
+    check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + tmp);
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+Snapshot read_state(const std::string& path, StateFileInfo* info) {
+  quiet_hdf5();
+  if (!std::filesystem::exists(path)) throw IoError(fmt::format("state file '{}' does not exist", path));
+  if (H5Fis_hdf5(path.c_str()) <= 0)
+    throw IoError(fmt::format("state file '{}' is not a readable HDF5 file (truncated or corrupt?)", path));
+  Handle file{H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose};
+  if (file < 0) throw IoError(fmt::format("cannot open state file '{}' (truncated or corrupt?)", path));
+  Reader r(file, path);
+  if (r.string_attr("format") != kFormat) r.fail("not a grainstate state (attribute 'format')");
+  const int version = r.scalar_attr<int>("version");
+  if (version != kVersion) r.fail(fmt::format("unsupported version {}", version));
+
+  Snapshot s;
+  s.state.time = r.scalar_attr<double>("time");
+  s.state.step = r.scalar_attr<std::int64_t>("step");
+  if (info) {
+    info->stage = r.string_attr("stage", false);
+    info->scene_toml = r.string_attr("scene_toml", false);
+    info->parameters = r.string_attr("parameters", false);
+  }
+  hsize_t rows = 0;
+  auto L = r.dataset<double>("cell/length", 1, &rows);
+  auto rate = r.dataset<double>("cell/rate", 1, &rows);
+  if (L.size() != 3 || rate.size() != 3) r.fail("cell datasets must hold 3 values");
+  for (int a = 0; a < 3; ++a) {
+    if (!(L[a] > 0)) r.fail("cell/length must be positive");
+    s.state.cell.length[a] = L[a];
+    s.state.cell.rate[a] = rate[a];
+  }
+  hsize_t n = 0;
+  auto id = r.dataset<std::int64_t>("particles/id", 1, &n);
+  auto pos = r.dataset<double>("particles/position", 3, &rows);
+  if (rows != n) r.fail("particles/position has the wrong length");
+  auto vel = r.dataset<double>("particles/velocity", 3, &rows);
+  if (rows != n) r.fail("particles/velocity has the wrong length");
+  auto force = r.dataset<double>("particles/force", 3, &rows);
+  if (rows != n) r.fail("particles/force has the wrong length");
+  auto rad = r.dataset<double>("particles/radius", 1, &rows);
+  if (rows != n) r.fail("particles/radius has the wrong length");
+  auto mass = r.dataset<double>("particles/mass", 1, &rows);
+  if (rows != n) r.fail("particles/mass has the wrong length");
+  auto& p = s.state.particles;
+  p.resize(n);
+  s.force.resize(n);
+  for (hsize_t i = 0; i < n; ++i) {
+    p.id[i] = id[i];
+    p.radius[i] = rad[i];
+    p.mass[i] = mass[i];
+    if (!(rad[i] > 0) || !(mass[i] > 0)) r.fail(fmt::format("particle {} has a non-positive radius or mass", i));
+    for (int a = 0; a < 3; ++a) {
+      p.position[i][a] = pos[3 * i + a];
+      p.velocity[i][a] = vel[3 * i + a];
+      s.force[i][a] = force[3 * i + a];
+    }
+  }
+  hsize_t nc = 0;
+  auto pairs = r.dataset<int>("contacts/pairs", 2, &nc);
+  auto overlap = r.dataset<double>("contacts/overlap", 1, &rows);
+  if (rows != nc) r.fail("contacts/overlap has the wrong length");
+  auto fn = r.dataset<double>("contacts/normal_force", 1, &rows);
+  if (rows != nc) r.fail("contacts/normal_force has the wrong length");
+  auto branch = r.dataset<double>("contacts/branch", 3, &rows);
+  if (rows != nc) r.fail("contacts/branch has the wrong length");
+  s.contacts.resize(nc);
+  for (hsize_t c = 0; c < nc; ++c) {
+    auto& k = s.contacts[c];
+    k.i = pairs[2 * c];
+    k.j = pairs[2 * c + 1];
+    if (k.i < 0 || k.j < 0 || static_cast<hsize_t>(k.i) >= n || static_cast<hsize_t>(k.j) >= n)
+      r.fail(fmt::format("contact {} names a particle out of range", c));
+    k.overlap = overlap[c];
+    k.normal_force = fn[c];
+    for (int a = 0; a < 3; ++a) k.branch[a] = branch[3 * c + a];
+  }
+  return s;
+}
+
+}  // namespace gs

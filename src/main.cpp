@@ -1,0 +1,126 @@
+// grainstate command line:
+//   grainstate run SCENE --out DIR [--set KEY=VALUE]... [--backend B] [--threads N] [--quiet]
+//   grainstate analyze STATE.h5
+//   grainstate backends
+// Exit codes: 0 success, 1 bad input (scene, options, files), 2 the run failed (blow-up), 3 internal error.
+#include <CLI/CLI.hpp>
+#include <Kokkos_Core.hpp>
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+
+#include "grainstate/io.hpp"
+#include "grainstate/run.hpp"
+#include "grainstate/scene.hpp"
+
+namespace {
+
+// Kokkos renamed its thread-count flag in 3.7.
+std::string kokkos_threads_flag(int n) {
+#if KOKKOS_VERSION >= 30700
+  return "--kokkos-num-threads=" + std::to_string(n);
+#else
+  return "--kokkos-threads=" + std::to_string(n);
+#endif
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Thread binding keeps OpenMP threads on their cores (and silences Kokkos' warning); users may override.
+  setenv("OMP_PROC_BIND", "spread", 0);
+  setenv("OMP_PLACES", "threads", 0);
+
+  CLI::App app{"grainstate: dense sphere packings by DEM (Hertz-Mindlin, periodic stress-controlled cell)"};
+  app.require_subcommand(1);
+  int threads = 0;
+  app.add_option("--threads", threads, "host threads for the OpenMP backend (default: all cores / OMP_NUM_THREADS)");
+
+  auto* run = app.add_subcommand("run", "run a scene file");
+  std::string scene_path, out_dir, backend;
+  std::vector<std::string> overrides;
+  bool quiet = false;
+  run->add_option("scene", scene_path, "scene file (TOML); see docs/scene.md")->required();
+  run->add_option("--out,-o", out_dir, "output folder (created)")->required();
+  run->add_option("--set", overrides, "override a scene key, e.g. --set sample.particles=1000")->take_all();
+  run->add_option("--backend", backend, "serial | openmp | cuda | default (overrides numerics.backend)");
+  run->add_flag("--quiet,-q", quiet, "no progress lines");
+  run->add_option("--threads", threads, "host threads for the OpenMP backend");
+
+  auto* analyze = app.add_subcommand("analyze", "print the measurements of a state file as JSON");
+  std::string state_path;
+  analyze->add_option("state", state_path, "state file (state.h5)")->required();
+  double analyze_friction = -1;
+  analyze->add_option("--friction", analyze_friction,
+                      "friction coefficient deciding the rattler rule (default: from the state's scene)");
+
+  auto* backends = app.add_subcommand("backends", "list the Kokkos backends this build can run");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  // Kokkos takes its own arguments; we pass only the thread count.
+  std::vector<std::string> kargs = {argv[0]};
+  if (threads > 0) kargs.push_back(kokkos_threads_flag(threads));
+  std::vector<char*> kargv;
+  for (auto& s : kargs) kargv.push_back(s.data());
+  int kargc = static_cast<int>(kargv.size());
+  Kokkos::ScopeGuard kokkos(kargc, kargv.data());
+
+  try {
+    if (*backends) {
+      for (const auto& b : gs::available_backends()) std::cout << b << "\n";
+      return 0;
+    }
+    if (*analyze) {
+      gs::StateFileInfo info;
+      const auto snap = gs::read_state(state_path, &info);
+      double mu = analyze_friction;
+      if (mu < 0) {
+        mu = 0;
+        if (!info.scene_toml.empty()) mu = gs::parse_scene(info.scene_toml, state_path + ":scene_toml").material.friction;
+      }
+      const auto m = gs::analysis::measure(snap, gs::backbone_min_contacts(mu));
+      auto j = gs::measurements_json(m);
+      j["state"] = state_path;
+      j["step"] = snap.state.step;
+      j["time"] = snap.state.time;
+      std::cout << j.dump(2) << "\n";
+      return 0;
+    }
+    if (*run) {
+      const gs::Scene scene = gs::load_scene(scene_path, overrides);
+      if (std::filesystem::exists(out_dir + "/state.h5") && !quiet)
+        fmt::print(stderr, "note: '{}' holds an earlier run; its files will be replaced\n", out_dir);
+      gs::RunOptions opt;
+      opt.out_dir = out_dir;
+      opt.progress = !quiet;
+      opt.backend = backend;
+      const auto res = gs::run_scene(scene, opt);
+      fmt::print("{}: phi {:.4f}  z* {:.3f}  x0 {:.2f} %  P {:.4g} Pa  equilibrium {}  steps {}  {:.1f} s\n",
+                 scene.name, res.measurements.solid_fraction, res.measurements.backbone.z_star,
+                 100 * res.measurements.backbone.rattler_fraction, res.measurements.pressure,
+                 res.equilibrium ? "yes" : "NO", res.steps, res.wall_seconds);
+      fmt::print("wrote {}/state.h5, summary.json, log.csv, particles.pvd, contacts.pvd\n", out_dir);
+      return 0;
+    }
+  } catch (const gs::SceneError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  } catch (const gs::IoError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  } catch (const gs::RunError& e) {
+    fmt::print(stderr, "error: the run stopped: {}\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 3;
+  }
+  return 0;
+}

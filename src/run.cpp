@@ -1,0 +1,255 @@
+#include "grainstate/run.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include "grainstate/initial.hpp"
+#include "grainstate/io.hpp"
+
+namespace gs {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+struct SampleScales {
+  double d_mean = 0, r_max = 0, m_min = 0, m_mean = 0, m_total = 0;
+};
+SampleScales scales_of(const ParticleData& p) {
+  SampleScales s;
+  s.m_min = p.mass.empty() ? 0 : p.mass[0];
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    s.d_mean += 2 * p.radius[i];
+    s.r_max = std::max(s.r_max, p.radius[i]);
+    s.m_min = std::min(s.m_min, p.mass[i]);
+    s.m_total += p.mass[i];
+  }
+  s.d_mean /= static_cast<double>(p.size());
+  s.m_mean = s.m_total / static_cast<double>(p.size());
+  return s;
+}
+
+nlohmann::json tensor_json(const std::array<std::array<double, 3>, 3>& t) {
+  return nlohmann::json::array({{t[0][0], t[0][1], t[0][2]}, {t[1][0], t[1][1], t[1][2]}, {t[2][0], t[2][1], t[2][2]}});
+}
+
+const std::vector<std::string> kLogColumns = {
+    "step", "time", "dt", "phi", "pressure", "sxx", "syy", "szz", "syz", "sxz", "sxy", "lx", "ly", "lz",
+    "kinetic_energy", "elastic_energy", "dissipated_energy", "max_force_ratio", "contacts", "max_overlap_ratio",
+    "rebuilds"};
+
+}  // namespace
+
+double stable_time_step(const Scene& scene, const ParticleData& p, double pressure, double omega_observed) {
+  const auto sc = scales_of(p);
+  const auto& m = scene.material;
+  const double e_star = m.young_modulus / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
+  const double r_star = 0.5 * sc.r_max;
+  const double f_ref = 10.0 * pressure * sc.d_mean * sc.d_mean;
+  const double h_ref = std::pow(3.0 * f_ref / (4.0 * e_star * std::sqrt(r_star)), 2.0 / 3.0);
+  const double k_ref = 2.0 * e_star * std::sqrt(r_star * h_ref);
+  const double omega_ref = std::sqrt(k_ref / (0.5 * sc.m_min));
+  return scene.numerics.time_step_factor / std::max(omega_ref, omega_observed);
+}
+
+nlohmann::json measurements_json(const analysis::Measurements& m) {
+  nlohmann::json j;
+  j["particles"] = m.particles;
+  j["phi"] = m.solid_fraction;
+  j["z"] = m.backbone.z;
+  j["z_star"] = m.backbone.z_star;
+  j["rattler_fraction"] = m.backbone.rattler_fraction;
+  j["rattlers"] = m.backbone.rattlers;
+  j["contacts"] = m.contacts;
+  j["backbone_contacts"] = m.backbone.backbone_contacts;
+  j["pressure"] = m.pressure;
+  j["stress"] = tensor_json(m.stress);
+  j["mean_normal_force"] = m.mean_normal_force;
+  j["max_overlap_ratio"] = m.max_overlap_ratio;
+  j["max_force_ratio"] = m.max_force_ratio;
+  j["mean_diameter"] = m.mean_diameter;
+  j["bulk_voigt"] = m.bulk_voigt;
+  j["bulk_reuss"] = m.bulk_reuss;
+  return j;
+}
+
+RunResult run_scene(const Scene& scene, const RunOptions& opt) {
+  const auto t_start = Clock::now();
+  State initial = make_granular_gas(scene.sample);
+  const auto sc = scales_of(initial.particles);
+  const auto& num = scene.numerics;
+  const auto& eq = scene.equilibrium;
+
+  EngineConfig ec;
+  ec.material = {scene.material.young_modulus, scene.material.poisson_ratio, scene.material.damping_ratio,
+                 scene.material.friction};
+  ec.skin = num.skin * 2.0 * sc.r_max;
+  ec.backend = opt.backend.empty() ? num.backend : opt.backend;
+  ec.cell.mass = num.cell_mass_factor * sc.m_total;
+  ec.time_step = stable_time_step(scene, initial.particles, scene.stages.front().pressure, 0.0);
+  auto engine = make_engine(initial, ec);
+
+  // Output folder only once the input has been validated and the sample built.
+  const bool write = !opt.out_dir.empty();
+  std::unique_ptr<CsvLog> log;
+  std::vector<VtkFrame> frames;
+  if (write) {
+    std::filesystem::create_directories(opt.out_dir);
+    log = std::make_unique<CsvLog>(opt.out_dir + "/log.csv", kLogColumns);
+  }
+  const double solid_volume = [&] {
+    double v = 0;
+    for (double r : initial.particles.radius) v += 4.0 / 3.0 * M_PI * r * r * r;
+    return v;
+  }();
+  const int min_contacts = backbone_min_contacts(scene.material.friction);
+  auto write_frame = [&]() {
+    const Snapshot snap = engine->snapshot();
+    const auto m = analysis::measure(snap, min_contacts);
+    frames.push_back(write_vtk_frame(opt.out_dir, "particles", static_cast<int>(frames.size()), snap, m));
+    write_pvd(opt.out_dir + "/particles.pvd", frames, false);
+    write_pvd(opt.out_dir + "/contacts.pvd", frames, true);
+  };
+
+  RunResult result;
+  std::int64_t last_log = -1, last_vtk = 0;
+  auto t_progress = Clock::now();
+  std::int64_t progress_step = engine->report().step;
+
+  for (const auto& stage : scene.stages) {
+    const auto t_stage = Clock::now();
+    const double P = stage.pressure;
+    CellControl cc;
+    for (auto& ax : cc.axis) ax = {AxisControl::Mode::Stress, P};
+    cc.mass = ec.cell.mass;
+    cc.max_strain_rate = num.max_inertia_number * std::sqrt(sc.d_mean * P / sc.m_mean);
+    engine->set_cell_control(cc);
+    engine->set_time_step(stable_time_step(scene, initial.particles, P, engine->report().max_contact_frequency));
+
+    StageResult sr;
+    sr.name = stage.name;
+    const std::int64_t first = engine->report().step;
+    while (engine->report().step - first < stage.max_steps) {
+      const std::int64_t left = stage.max_steps - (engine->report().step - first);
+      const auto& r = engine->advance(std::min<std::int64_t>(eq.check_interval, left));
+      const double V = r.volume();
+      const double phi = solid_volume / V;
+      const double force_ratio = r.max_force / (sc.d_mean * sc.d_mean * P);
+
+      // ---- blow-up detection ------------------------------------------------------------------
+      if (!r.finite)
+        throw RunError(fmt::format(
+            "stage '{}', step {}: non-finite forces or velocities (NaN/Inf). The time step ({:.3g} s) is too "
+            "large for the contact stiffness: lower numerics.time_step_factor (now {})",
+            stage.name, r.step, r.dt, num.time_step_factor));
+      if (r.max_overlap_ratio > num.max_overlap)
+        throw RunError(fmt::format(
+            "stage '{}', step {}: runaway overlap h/d = {:.3g} exceeds numerics.max_overlap = {} (P = {:.3g} Pa, "
+            "target {:.3g} Pa). The sample is being crushed faster than contacts can respond: lower "
+            "numerics.max_inertia_number or numerics.time_step_factor, or raise numerics.max_overlap for very "
+            "high pressures",
+            stage.name, r.step, r.max_overlap_ratio, num.max_overlap, r.pressure(), P));
+      if (r.kinetic_energy > P * V)
+        throw RunError(fmt::format(
+            "stage '{}', step {}: runaway kinetic energy ({:.3g} J > P V = {:.3g} J): the integration is unstable; "
+            "lower numerics.time_step_factor (now {})",
+            stage.name, r.step, r.kinetic_energy, P * V, num.time_step_factor));
+
+      engine->set_time_step(stable_time_step(scene, initial.particles, P, r.max_contact_frequency));
+
+      // ---- equilibrium (Agnolin-Roux) --------------------------------------------------------
+      bool stress_ok = true;
+      // Only the controlled components: an orthorhombic cell cannot relax shear stresses, which a finite
+      // random packing carries at the level of its fluctuations (reported, not tested).
+      for (int a = 0; a < 3; ++a) stress_ok = stress_ok && std::fabs(r.stress[a] - P) <= eq.stress_tolerance * P;
+      const bool force_ok = force_ratio <= eq.force_tolerance;
+      // free-flying rattlers carry no force and do not count
+      const bool kinetic_ok = r.contacts > 0 && r.loaded_kinetic_energy <= eq.kinetic_tolerance * r.elastic_energy;
+      const bool done = stress_ok && force_ok && kinetic_ok;
+
+      if (log && (last_log < 0 || r.step - last_log >= scene.output.log_interval || done)) {
+        log->row({static_cast<double>(r.step), r.time, r.dt, phi, r.pressure(), r.stress[0], r.stress[1],
+                  r.stress[2], r.stress[3], r.stress[4], r.stress[5], r.length[0], r.length[1], r.length[2],
+                  r.kinetic_energy, r.elastic_energy, r.dissipated_energy, force_ratio,
+                  static_cast<double>(r.contacts), r.max_overlap_ratio, static_cast<double>(r.rebuilds)});
+        last_log = r.step;
+      }
+      if (write && scene.output.vtk_interval > 0 && r.step - last_vtk >= scene.output.vtk_interval) {
+        write_frame();
+        last_vtk = r.step;
+      }
+      if (opt.progress && scene.output.progress_seconds > 0 && seconds_since(t_progress) >= scene.output.progress_seconds) {
+        const double rate = (r.step - progress_step) / seconds_since(t_progress);
+        fmt::print(stderr,
+                   "[{}] step {:>9}  t {:.4e} s  phi {:.5f}  P/P0 {:.5f}  Fmax/(a2P) {:.2e}  z {:.3f}  KE/Eel {:.1e}  "
+                   "{:.0f} steps/s\n",
+                   stage.name, r.step, r.time, phi, r.pressure() / P, force_ratio,
+                   2.0 * r.contacts / initial.particles.size(),
+                   r.elastic_energy > 0 ? r.loaded_kinetic_energy / r.elastic_energy : 0.0, rate);
+        t_progress = Clock::now();
+        progress_step = r.step;
+      }
+      if (done) {
+        sr.equilibrium = true;
+        break;
+      }
+    }
+    sr.steps = engine->report().step - first;
+    sr.wall_seconds = seconds_since(t_stage);
+    if (opt.progress) {
+      fmt::print(stderr, "[{}] {} after {} steps ({:.1f} s)\n", stage.name,
+                 sr.equilibrium ? "equilibrium reached" : "step budget (stages.max_steps) exhausted WITHOUT equilibrium",
+                 sr.steps, sr.wall_seconds);
+    }
+    result.stages.push_back(sr);
+  }
+  if (log) log->flush();
+
+  result.final = engine->snapshot();
+  result.measurements = analysis::measure(result.final, min_contacts);
+  result.equilibrium = result.stages.back().equilibrium;
+  result.steps = engine->report().step;
+  result.wall_seconds = seconds_since(t_start);
+
+  const auto& r = engine->report();
+  auto& j = result.summary;
+  j = measurements_json(result.measurements);
+  j["scene"] = scene.name;
+  j["equilibrium"] = result.equilibrium;
+  j["steps"] = result.steps;
+  j["time"] = r.time;
+  j["wall_seconds"] = result.wall_seconds;
+  j["target_pressure"] = scene.stages.back().pressure;
+  j["kappa"] = std::pow(scene.material.young_modulus / (1 - std::pow(scene.material.poisson_ratio, 2)) /
+                            scene.stages.back().pressure,
+                        2.0 / 3.0);
+  j["backend"] = engine->backend();
+  j["concurrency"] = engine->concurrency();
+  j["neighbor_rebuilds"] = r.rebuilds;
+  j["neighbor_seconds"] = engine->neighbor_seconds();
+  j["device_bytes"] = engine->device_bytes();
+  j["particle_steps_per_second"] = result.steps * static_cast<double>(initial.particles.size()) / result.wall_seconds;
+  j["seed"] = scene.sample.seed;
+  j["kinetic_energy"] = r.kinetic_energy;
+  j["elastic_energy"] = r.elastic_energy;
+  nlohmann::json st = nlohmann::json::array();
+  for (const auto& s : result.stages)
+    st.push_back({{"name", s.name}, {"steps", s.steps}, {"equilibrium", s.equilibrium}, {"wall_seconds", s.wall_seconds}});
+  j["stages"] = st;
+
+  if (write) {
+    write_frame();
+    StateFileInfo info{scene.source_text, j.dump(), scene.stages.back().name};
+    write_state(opt.out_dir + "/state.h5", result.final, info);
+    write_text_file(opt.out_dir + "/summary.json", j.dump(2) + "\n");
+  }
+  return result;
+}
+
+}  // namespace gs

@@ -1,0 +1,168 @@
+// Engine-level checks: the stress reduction against an independent host computation, and identical
+// trajectories on every backend and thread count.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "grainstate/analysis/measurements.hpp"
+#include "grainstate/initial.hpp"
+#include "grainstate/kernels/engine.hpp"
+#include "grainstate/run.hpp"
+#include "grainstate/scene.hpp"
+
+namespace {
+
+// A dense, overlapping configuration: a gas whose coordinates (and cell) are shrunk affinely.
+gs::State squeezed_gas(int n, double factor, std::uint64_t seed) {
+  gs::SampleParams sp;
+  sp.particles = n;
+  sp.solid_fraction = 0.3;
+  sp.seed = seed;
+  sp.velocity = 0.01;
+  sp.polydispersity = 0.1;
+  gs::State s = gs::make_granular_gas(sp);
+  for (auto& x : s.particles.position)
+    for (double& v : x) v *= factor;
+  for (double& L : s.cell.length) L *= factor;
+  return s;
+}
+
+gs::EngineConfig config(const std::string& backend, double dt) {
+  gs::EngineConfig c;
+  c.backend = backend;
+  c.skin = 1e-4;
+  c.time_step = dt;
+  c.material.damping_ratio = 0.3;
+  for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::Stress, 1e5};
+  c.cell.mass = 1e-4;
+  c.cell.max_strain_rate = 50;
+  return c;
+}
+
+// Hertz + viscous force of every pair, by brute force on the host, from positions and velocities only.
+std::array<double, 6> host_virial_stress(const gs::State& s, double zeta, std::array<double, 3> rate) {
+  const auto& p = s.particles;
+  const double e_star = 70e9 / (2 * (1 - 0.09));
+  std::array<double, 6> sig{};
+  const auto L = s.cell.length;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      double d[3], vr[3], d2 = 0;
+      for (int a = 0; a < 3; ++a) {
+        d[a] = p.position[j][a] - p.position[i][a];
+        d[a] -= L[a] * std::round(d[a] / L[a]);
+        d2 += d[a] * d[a];
+      }
+      const double range = p.radius[i] + p.radius[j];
+      if (d2 >= range * range) continue;
+      const double dist = std::sqrt(d2), h = range - dist;
+      const double rstar = p.radius[i] * p.radius[j] / range, mstar = p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]);
+      double vn = 0;
+      for (int a = 0; a < 3; ++a) {
+        vr[a] = p.velocity[j][a] - p.velocity[i][a] + rate[a] * d[a];
+        vn += vr[a] * d[a] / dist;
+      }
+      const double fe = 4.0 / 3.0 * e_star * std::sqrt(rstar) * std::pow(h, 1.5);
+      const double kn = 2 * e_star * std::sqrt(rstar * h);
+      const double f = std::max(0.0, fe + zeta * 2 * std::sqrt(mstar * kn) * (-vn));
+      const int ab[6][2] = {{0, 0}, {1, 1}, {2, 2}, {1, 2}, {0, 2}, {0, 1}};
+      for (int k = 0; k < 6; ++k) sig[k] += f * d[ab[k][0]] * d[ab[k][1]] / dist;
+    }
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const int ab[6][2] = {{0, 0}, {1, 1}, {2, 2}, {1, 2}, {0, 2}, {0, 1}};
+    for (int k = 0; k < 6; ++k) sig[k] += p.mass[i] * p.velocity[i][ab[k][0]] * p.velocity[i][ab[k][1]];
+  }
+  for (double& v : sig) v /= s.cell.volume();
+  return sig;
+}
+
+class EngineBackend : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EngineBackend, StressEqualsTheHostVirial) {
+  auto s = squeezed_gas(300, 0.8, 11);  // Phi = 0.3 / 0.8^3 = 0.59: many overlaps
+  // Undamped: the engine evaluates viscous forces with half-step velocities, which a state (full-step
+  // velocities) cannot reproduce; the kinetic part and a deforming cell remain.
+  auto c = config(GetParam(), 2e-8);
+  c.material.damping_ratio = 0.0;
+  auto e = gs::make_engine(s, c);
+  e->advance(50);
+  const auto snap = e->snapshot();
+  const auto& r = e->report();
+  ASSERT_GT(r.contacts, 300);
+  const auto host = host_virial_stress(snap.state, 0.0, snap.state.cell.rate);
+  for (int k = 0; k < 6; ++k) {
+    const double scale = std::fabs(host[0] + host[1] + host[2]) / 3;
+    EXPECT_NEAR(r.stress[k], host[k], 1e-9 * scale) << "component " << k;
+  }
+  // the analysis layer's tensor, from the extracted contact list, agrees too
+  const auto t = gs::analysis::stress_tensor(snap);
+  EXPECT_NEAR(t[0][0], host[0], 1e-9 * std::fabs(host[0]));
+  EXPECT_NEAR(t[1][2], host[3], 1e-9 * std::fabs(host[0]));
+  EXPECT_EQ(static_cast<int>(snap.contacts.size()), r.contacts);
+}
+
+TEST_P(EngineBackend, MatchesSerialToRoundOff) {
+  auto s = squeezed_gas(400, 0.8, 5);
+  auto reference = gs::make_engine(s, config("serial", 2e-8));
+  auto other = gs::make_engine(s, config(GetParam(), 2e-8));
+  reference->advance(400);
+  other->advance(400);
+  const auto a = reference->state(), b = other->state();
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  double scale = 0;
+  for (double L : a.cell.length) scale = std::max(scale, L);
+  for (std::size_t i = 0; i < a.particles.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      double d = a.particles.position[i][k] - b.particles.position[i][k];
+      d -= a.cell.length[k] * std::round(d / a.cell.length[k]);
+      ASSERT_NEAR(d, 0.0, 1e-11 * scale) << "particle " << i;
+      ASSERT_NEAR(a.particles.velocity[i][k], b.particles.velocity[i][k], 1e-7 * 0.01 + 1e-9);
+    }
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(a.cell.length[k], b.cell.length[k], 1e-12 * scale);
+  EXPECT_NEAR(reference->report().pressure(), other->report().pressure(), 1e-8 * reference->report().pressure());
+  EXPECT_EQ(reference->report().contacts, other->report().contacts);
+  std::printf("[ info ] %s with %d threads vs serial: P %.15g vs %.15g\n", GetParam().c_str(),
+              other->concurrency(), other->report().pressure(), reference->report().pressure());
+}
+
+TEST_P(EngineBackend, SameBackendSameThreadsIsBitwiseReproducible) {
+  auto s = squeezed_gas(300, 0.8, 9);
+  auto a = gs::make_engine(s, config(GetParam(), 2e-8));
+  auto b = gs::make_engine(s, config(GetParam(), 2e-8));
+  a->advance(300);
+  b->advance(300);
+  const auto sa = a->state(), sb = b->state();
+  for (std::size_t i = 0; i < sa.particles.size(); ++i)
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(sa.particles.position[i][k], sb.particles.position[i][k]);
+}
+
+TEST_P(EngineBackend, BlowUpIsDetectedNotPrinted) {
+  // A time step far above the contact period: the run must stop with a diagnosis.
+  gs::Scene scene = gs::parse_scene(R"(
+[sample]
+particles = 200
+solid_fraction = 0.3
+[numerics]
+time_step_factor = 1.9
+max_inertia_number = 1.0
+[[stages]]
+pressure = 1e8
+max_steps = 200000
+)",
+                                    "blowup.toml");
+  gs::RunOptions opt;
+  opt.progress = false;
+  opt.backend = GetParam();
+  try {
+    gs::run_scene(scene, opt);
+    FAIL() << "expected the run to stop";
+  } catch (const gs::RunError& e) {
+    const std::string msg = e.what();
+    EXPECT_TRUE(msg.find("time_step_factor") != std::string::npos || msg.find("max_inertia_number") != std::string::npos)
+        << msg;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, EngineBackend, ::testing::ValuesIn(gs::available_backends()));
+
+}  // namespace

@@ -1,0 +1,149 @@
+// The Verlet list against a brute-force N^2 search with periodic images, through a 30 % shrink of the
+// cell, using the list's own rebuild criterion. Instantiated for every host backend.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+
+#include "grainstate/initial.hpp"
+#include "grainstate/kernels/neighbor_list.hpp"
+#include "grainstate/kernels/particles.hpp"
+
+namespace {
+
+using Pairs = std::set<std::pair<int, int>>;
+
+template <class View>
+Pairs brute_force(const View& hx, const gs::Cell& cell, double range) {
+  Pairs out;
+  const int n = static_cast<int>(hx.extent(0));
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) {
+      double d2 = 0;
+      for (int a = 0; a < 3; ++a) {
+        double d = hx(j, a) - hx(i, a);
+        d -= cell.L[a] * std::round(d / cell.L[a]);  // closest image (positions may leave [0, L) between builds)
+        d2 += d * d;
+      }
+      if (d2 < range * range) out.insert({i, j});
+    }
+  return out;
+}
+
+template <class Space>
+class NeighborListTest : public ::testing::Test {};
+using Spaces = ::testing::Types<
+#ifdef KOKKOS_ENABLE_SERIAL
+    Kokkos::Serial
+#endif
+#if defined(KOKKOS_ENABLE_SERIAL) && defined(KOKKOS_ENABLE_OPENMP)
+    ,
+#endif
+#ifdef KOKKOS_ENABLE_OPENMP
+    Kokkos::OpenMP
+#endif
+    >;
+TYPED_TEST_SUITE(NeighborListTest, Spaces);
+
+TYPED_TEST(NeighborListTest, MatchesBruteForceWhileTheCellShrinks) {
+  using Space = TypeParam;
+  gs::SampleParams sp;
+  sp.particles = 400;
+  sp.solid_fraction = 0.2;
+  sp.polydispersity = 0.2;
+  sp.seed = 7;
+  gs::State s = gs::make_granular_gas(sp);
+  gs::ParticleViews<Space> p;
+  p.upload(s.particles);
+  gs::Cell cell;
+  cell.L = {s.cell.length[0], s.cell.length[1] * 0.9, s.cell.length[2] * 1.1};  // non-cubic
+  double rmax = 0;
+  for (double r : s.particles.radius) rmax = std::max(rmax, r);
+  const double range = 2 * rmax, skin = 0.1 * range;
+
+  gs::NeighborList<Space> list;
+  list.build(p.x, cell, range, skin);
+  int rebuilds_seen = 0;
+  gs::Random rng(3);
+  // shrink 30 % in 60 increments, with random jiggles; rebuild only when the criterion asks
+  for (int step = 0; step < 60; ++step) {
+    const double f = std::pow(0.7, 1.0 / 60);
+    auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
+    for (int i = 0; i < p.size(); ++i)
+      for (int a = 0; a < 3; ++a) hx(i, a) = hx(i, a) * f + 0.004 * range * (rng.uniform() - 0.5);
+    cell.L = {cell.L.x * f, cell.L.y * f, cell.L.z * f};
+    Kokkos::deep_copy(p.x, hx);
+    // displacement since the build, as the integrator measures it
+    auto sb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.reduced_at_build());
+    double maxd = 0;
+    for (int i = 0; i < p.size(); ++i) {
+      double d2 = 0;
+      for (int a = 0; a < 3; ++a) d2 += std::pow(hx(i, a) - cell.L[a] * sb(i, a), 2);
+      maxd = std::max(maxd, std::sqrt(d2));
+    }
+    bool rebuilt = false;
+    if (list.needs_rebuild(maxd, cell)) {
+      list.build(p.x, cell, range, skin);
+      rebuilt = true;
+      ++rebuilds_seen;
+      hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
+    }
+    // every pair within contact range must be listed (exactly once)
+    auto offs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.offsets);
+    auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.neighbors);
+    Pairs listed;
+    int entries = 0;
+    for (int i = 0; i < p.size(); ++i)
+      for (int k = offs(i); k < offs(i + 1); ++k) {
+        listed.insert({std::min(i, nb(k)), std::max(i, nb(k))});
+        ++entries;
+      }
+    ASSERT_EQ(entries, static_cast<int>(listed.size())) << "duplicate entries at step " << step;
+    for (const auto& pr : brute_force(hx, cell, range))
+      ASSERT_TRUE(listed.count(pr)) << "pair " << pr.first << "," << pr.second << " in contact range but not listed at step "
+                                    << step;
+    // right after a build, the list is exactly the pairs within the cutoff
+    if (rebuilt) {
+      EXPECT_EQ(listed, brute_force(hx, cell, list.cutoff));
+    }
+  }
+  EXPECT_GT(rebuilds_seen, 2);
+  EXPECT_LT(rebuilds_seen, 60);
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
+  list.build(p.x, cell, range, skin);
+  hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
+  auto offs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.offsets);
+  auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.neighbors);
+  Pairs listed;
+  for (int i = 0; i < p.size(); ++i)
+    for (int k = offs(i); k < offs(i + 1); ++k) listed.insert({std::min(i, nb(k)), std::max(i, nb(k))});
+  EXPECT_EQ(listed, brute_force(hx, cell, list.cutoff)) << "fresh build after the 30 % shrink";
+}
+
+TYPED_TEST(NeighborListTest, SmallBoxWithOneBinPerAxis) {
+  using Space = TypeParam;
+  gs::SampleParams sp;
+  sp.particles = 12;
+  sp.solid_fraction = 0.3;
+  gs::State s = gs::make_granular_gas(sp);
+  gs::ParticleViews<Space> p;
+  p.upload(s.particles);
+  gs::Cell cell;
+  cell.L = {s.cell.length[0], s.cell.length[1], s.cell.length[2]};
+  const double range = 1e-3;
+  gs::NeighborList<Space> list;
+  list.build(p.x, cell, range, 0.1 * range);
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
+  auto offs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.offsets);
+  auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.neighbors);
+  Pairs listed;
+  for (int i = 0; i < p.size(); ++i)
+    for (int k = offs(i); k < offs(i + 1); ++k) listed.insert({std::min(i, nb(k)), std::max(i, nb(k))});
+  EXPECT_EQ(listed, brute_force(hx, cell, list.cutoff));
+  // a cell shorter than twice the range is refused with a message
+  gs::Cell tiny = cell;
+  tiny.L.x = 1.5 * range;
+  EXPECT_THROW(list.build(p.x, tiny, range, 0.1 * range), std::runtime_error);
+}
+
+}  // namespace

@@ -1,0 +1,186 @@
+// Scene validation, overrides, state files, and the CLI's behaviour on bad input.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <cmath>
+#include <fstream>
+
+#include "grainstate/initial.hpp"
+#include "grainstate/io.hpp"
+#include "grainstate/kernels/engine.hpp"
+#include "grainstate/scene.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kMinimal = R"(
+[sample]
+particles = 100
+[[stages]]
+pressure = 1e4
+)";
+
+std::string error_of(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  try {
+    gs::parse_scene(text, "test.toml", overrides);
+  } catch (const gs::SceneError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Scene, DefaultsAndOverrides) {
+  auto s = gs::parse_scene(kMinimal, "t", {"sample.particles=250", "stages.0.pressure=2e4", "numerics.backend=serial"});
+  EXPECT_EQ(s.sample.particles, 250);
+  EXPECT_DOUBLE_EQ(s.stages.at(0).pressure, 2e4);
+  EXPECT_EQ(s.numerics.backend, "serial");
+  EXPECT_DOUBLE_EQ(s.material.young_modulus, 70e9);
+  EXPECT_NE(s.source_text.find("250"), std::string::npos) << "the stored scene includes the overrides";
+}
+
+TEST(Scene, ErrorsNameTheKey) {
+  EXPECT_NE(error_of(std::string(kMinimal) + "[material]\nyoung_modulu = 1e9\n").find("material.young_modulu"),
+            std::string::npos);
+  EXPECT_NE(error_of(kMinimal, {"stages.0.pressure=-5"}).find("stages.0.pressure"), std::string::npos);
+  EXPECT_NE(error_of(kMinimal, {"sample.particles=\"many\""}).find("sample.particles"), std::string::npos);
+  EXPECT_NE(error_of(kMinimal, {"sampel.particles=3"}).find("sampel"), std::string::npos);
+  EXPECT_NE(error_of("[sample]\nparticles = 10\n").find("stages"), std::string::npos);
+  EXPECT_NE(error_of("[sample\n").find("test.toml:1"), std::string::npos);
+  EXPECT_NE(error_of(kMinimal, {"stages.3.pressure=1"}).find("stages.3.pressure"), std::string::npos);
+  EXPECT_NE(error_of(kMinimal, {"sample.solid_fraction=0.7"}).find("sample.solid_fraction"), std::string::npos);
+}
+
+TEST(GranularGas, IsSeededAndOverlapFree) {
+  gs::SampleParams p;
+  p.particles = 300;
+  p.polydispersity = 0.2;
+  p.seed = 42;
+  const auto a = gs::make_granular_gas(p), b = gs::make_granular_gas(p);
+  EXPECT_EQ(a.particles.position, b.particles.position);
+  p.seed = 43;
+  EXPECT_NE(a.particles.position, gs::make_granular_gas(p).particles.position);
+  const auto L = a.cell.length;
+  for (std::size_t i = 0; i < a.particles.size(); ++i)
+    for (std::size_t j = i + 1; j < a.particles.size(); ++j) {
+      double d2 = 0;
+      for (int k = 0; k < 3; ++k) {
+        double d = a.particles.position[i][k] - a.particles.position[j][k];
+        d -= L[k] * std::round(d / L[k]);
+        d2 += d * d;
+      }
+      ASSERT_GE(std::sqrt(d2), a.particles.radius[i] + a.particles.radius[j]);
+    }
+  double solid = 0;
+  for (double r : a.particles.radius) solid += 4.0 / 3 * M_PI * r * r * r;
+  EXPECT_NEAR(solid / a.cell.volume(), 0.3, 1e-12);
+}
+
+TEST(StateFile, RoundTripsAndRejectsTruncation) {
+  const fs::path dir = fs::temp_directory_path() / "gs_state_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  gs::SampleParams p;
+  p.particles = 50;
+  gs::Snapshot s;
+  s.state = gs::make_granular_gas(p);
+  s.state.step = 17;
+  s.state.time = 1.5e-3;
+  s.force.assign(50, {1, 2, 3});
+  s.contacts.push_back({0, 3, 1e-8, 0.5, {1e-3, 0, 0}});
+  const std::string path = (dir / "s.h5").string();
+  gs::write_state(path, s, {"[sample]\n", "{}", "compress0"});
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  gs::StateFileInfo info;
+  const auto r = gs::read_state(path, &info);
+  EXPECT_EQ(r.state.particles.position, s.state.particles.position);
+  EXPECT_EQ(r.state.particles.id, s.state.particles.id);
+  EXPECT_EQ(r.state.cell.length, s.state.cell.length);
+  EXPECT_EQ(r.state.step, 17);
+  ASSERT_EQ(r.contacts.size(), 1u);
+  EXPECT_EQ(r.contacts[0].j, 3);
+  EXPECT_EQ(info.stage, "compress0");
+
+  // truncated copy
+  const std::string cut = (dir / "cut.h5").string();
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream out(cut, std::ios::binary);
+    out << bytes.substr(0, bytes.size() / 2);
+  }
+  EXPECT_THROW(gs::read_state(cut), gs::IoError);
+  EXPECT_THROW(gs::read_state((dir / "missing.h5").string()), gs::IoError);
+  fs::remove_all(dir);
+}
+
+// ---- the CLI on bad input: message naming the problem, non-zero exit, no output folder ------
+struct CliResult {
+  int code;
+  std::string err;
+};
+CliResult cli(const std::string& args) {
+  const fs::path errf = fs::temp_directory_path() / "gs_cli_err.txt";
+  const std::string cmd = std::string(GRAINSTATE_CLI) + " " + args + " > /dev/null 2> " + errf.string();
+  const int rc = std::system(cmd.c_str());
+  std::ifstream in(errf);
+  std::string err((std::istreambuf_iterator<char>(in)), {});
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, err};
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / "gs_cli_test";
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    scene_ = (dir_ / "scene.toml").string();
+    std::ofstream(scene_) << kMinimal;
+    out_ = (dir_ / "out").string();
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_;
+  std::string scene_, out_;
+};
+
+TEST_F(Cli, UnknownKeyOnTheCommandLine) {
+  const auto r = cli("run " + scene_ + " --out " + out_ + " --set sample.particels=10");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("sample.particels"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out_));
+}
+
+TEST_F(Cli, NegativePressure) {
+  const auto r = cli("run " + scene_ + " --out " + out_ + " --set stages.0.pressure=-1e4");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("stages.0.pressure"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out_));
+}
+
+TEST_F(Cli, MissingSceneFile) {
+  const auto r = cli("run " + (dir_ / "nope.toml").string() + " --out " + out_);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("nope.toml"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out_));
+}
+
+TEST_F(Cli, TruncatedStateFile) {
+  const std::string bad = (dir_ / "bad.h5").string();
+  std::ofstream(bad) << "\x89HDF\r\n\x1a\n not really";
+  const auto r = cli("analyze " + bad);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("bad.h5"), std::string::npos) << r.err;
+  const auto m = cli("analyze " + (dir_ / "missing.h5").string());
+  EXPECT_EQ(m.code, 1);
+  EXPECT_NE(m.err.find("does not exist"), std::string::npos) << m.err;
+}
+
+TEST_F(Cli, UnknownBackend) {
+  const auto r = cli("run " + scene_ + " --out " + out_ + " --backend quantum");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.err.find("quantum"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out_));
+}
+
+}  // namespace
