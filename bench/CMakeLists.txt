@@ -1,1 +1,2 @@
-# benchmarks: see bench/README.md
+add_executable(bench_dense_steps dense_steps.cpp)
+target_link_libraries(bench_dense_steps PRIVATE gs_app)
