@@ -43,3 +43,24 @@ TEST(ProcedureA, SmallSampleReachesRandomClosePacking) {
   EXPECT_DOUBLE_EQ(a["rattler_fraction"].get<double>(), j["rattler_fraction"].get<double>());
   fs::remove_all(out);
 }
+
+#include "grainstate/run.hpp"
+#include "grainstate/scene.hpp"
+
+// The stiffest pressure of the letter's range, reached directly from a gas: the time step must follow
+// the stiffening contacts (kappa = 84, h/a ~ 2e-2) and the run must end in equilibrium, not a blow-up.
+TEST(ProcedureA, DirectCompressionTo100MPaIsStable) {
+  auto scene = gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml",
+                              {"sample.particles=200", "stages.0.pressure=1e8", "stages.0.max_steps=400000"});
+  gs::RunOptions opt;
+  opt.progress = false;
+  const auto r = gs::run_scene(scene, opt);
+  EXPECT_TRUE(r.equilibrium);
+  EXPECT_NEAR(r.measurements.pressure, 1e8, 1e8 * 2e-4);
+  EXPECT_GT(r.measurements.max_overlap_ratio, 5e-3);  // deflections are large at this pressure
+  EXPECT_LT(r.measurements.max_overlap_ratio, 0.1);
+  EXPECT_GT(r.measurements.solid_fraction, 0.66);     // far denser than the rigid limit
+  EXPECT_GT(r.measurements.backbone.z_star, 6.5);     // z* - 6 grows like P^(1/3)
+  std::printf("[ info ] 100 MPa: phi %.4f z* %.3f h/a max %.3g, %lld steps\n", r.measurements.solid_fraction,
+              r.measurements.backbone.z_star, r.measurements.max_overlap_ratio, static_cast<long long>(r.steps));
+}
