@@ -9,7 +9,11 @@ std::array<std::array<double, 3>, 3> stress_tensor(const Snapshot& s) {
   for (const auto& c : s.contacts) {
     const double d = std::sqrt(c.branch[0] * c.branch[0] + c.branch[1] * c.branch[1] + c.branch[2] * c.branch[2]);
     for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) sig[a][b] += c.normal_force * c.branch[a] * c.branch[b] / d;
+      for (int b = 0; b < 3; ++b) {
+        const double fa = c.normal_force * c.branch[a] / d + c.tangential_force[a];
+        const double fb = c.normal_force * c.branch[b] / d + c.tangential_force[b];
+        sig[a][b] += 0.5 * (fa * c.branch[b] + fb * c.branch[a]);  // symmetric part of F ⊗ r
+      }
   }
   const auto& p = s.state.particles;
   for (std::size_t i = 0; i < p.size(); ++i)
@@ -49,6 +53,7 @@ Measurements measure(const Snapshot& s, int min_contacts) {
     fsum += k.normal_force;
     f_over_h += k.normal_force / k.overlap;
     fh += k.normal_force * k.overlap;
+    if (k.sliding) ++m.sliding_contacts;
   }
   if (active > 0) {
     m.mean_normal_force = fsum / active;

@@ -28,6 +28,16 @@ FrictionlessHertz make_law<FrictionlessHertz>(const MaterialParams& m) {
   return FrictionlessHertz{HertzNormal{e_star}, ViscousDamping{m.damping_ratio}, NoFriction{}};
 }
 
+template <>
+FrictionalHertzMindlin make_law<FrictionalHertzMindlin>(const MaterialParams& m) {
+  const double nu = m.poisson_ratio;
+  const double e_star = m.young_modulus / (2.0 * (1.0 - nu * nu));
+  const double g = m.young_modulus / (2.0 * (1.0 + nu));
+  const double g_star = g / (2.0 * (2.0 - nu));  // (sum (2 - nu)/G)^-1, identical materials
+  return FrictionalHertzMindlin{HertzNormal{e_star}, ViscousDamping{m.damping_ratio},
+                                MindlinTangential{g_star, m.friction}};
+}
+
 template <class Space, class Law>
 class EngineImpl final : public Engine {
   using memory_space = typename Space::memory_space;
@@ -37,11 +47,13 @@ class EngineImpl final : public Engine {
   using IntView = typename NeighborList<Space>::IntView;
   using ScatterForces = Kokkos::Experimental::ScatterView<double* [3], typename Vectors::array_layout,
                                                           Space, Kokkos::Experimental::ScatterSum>;
+  using History = TangentialHistory<memory_space>;
+  static constexpr bool kFriction = Law::has_friction;
 
  public:
   EngineImpl(const State& s, const EngineConfig& c, const std::string& name)
       : name_(name), config_(c), law_(make_law<Law>(c.material)) {
-    particles_.upload(s.particles);
+    particles_.upload(s.particles, kFriction);
     cell_.L = to_vec3(s.cell.length);
     cell_.rate = to_vec3(s.cell.rate);
     report_.step = s.step;
@@ -51,12 +63,14 @@ class EngineImpl final : public Engine {
     for (double r : s.particles.radius) rmax = r > rmax ? r : rmax;
     contact_range_ = 2.0 * rmax;
     scatter_ = ScatterForces(particles_.f);
+    if constexpr (kFriction) torque_scatter_ = ScatterForces(particles_.torque);
     rebuild();
     compute_forces();
     kick(0.0);
   }
 
   std::string backend() const override { return name_; }
+  bool frictional() const override { return kFriction; }
   int concurrency() const override { return Space().concurrency(); }
   const StepReport& report() const override { return report_; }
   void set_cell_control(const CellControl& c) override { config_.cell = c; }
@@ -65,6 +79,8 @@ class EngineImpl final : public Engine {
     config_.material = m;
     law_ = make_law<Law>(m);
   }
+
+  void rebuild_neighbors() override { rebuild(); }
 
   const StepReport& advance(std::int64_t n) override {
     for (std::int64_t k = 0; k < n; ++k) {
@@ -105,10 +121,11 @@ class EngineImpl final : public Engine {
     const auto& p = particles_;
     std::size_t b = bytes(p.x) + bytes(p.v) + bytes(p.f) + bytes(p.radius) + bytes(p.mass) + bytes(p.id);
     b += bytes(neighbors_.offsets) + bytes(neighbors_.neighbors) + bytes(neighbors_.reduced_at_build());
+    b += bytes(p.omega) + bytes(p.torque) + bytes(history_.force) + bytes(history_.overlap);
     b += 4 * sizeof(int) * static_cast<std::size_t>(p.size());  // bins
     // the duplicated scatter view of host backends keeps one force copy per extra thread
     if (std::is_same<memory_space, Kokkos::HostSpace>::value)
-      b += static_cast<std::size_t>(Space().concurrency() - 1) * bytes(p.f);
+      b += static_cast<std::size_t>(Space().concurrency() - 1) * (bytes(p.f) + bytes(p.torque));
     return b;
   }
   double neighbor_seconds() const override { return neighbor_seconds_; }
@@ -116,9 +133,46 @@ class EngineImpl final : public Engine {
  public:  // (implementation class; see the namespace comment)
   void rebuild() {
     Kokkos::Timer t;
-    neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
+    if constexpr (kFriction) {
+      // keep the old rows and their history, build, then carry the history over by partner (rows are
+      // sorted by partner index, so matching is a merge)
+      IntView old_offsets, old_neighbors;
+      if (neighbors_.builds > 0) {
+        old_offsets = IntView("gs::history::old_offsets", neighbors_.offsets.extent(0));
+        old_neighbors = IntView("gs::history::old_neighbors", neighbors_.neighbors.extent(0));
+        Kokkos::deep_copy(old_offsets, neighbors_.offsets);
+        Kokkos::deep_copy(old_neighbors, neighbors_.neighbors);
+      }
+      const History old = history_;
+      neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
+      const int slots = static_cast<int>(neighbors_.neighbors.extent(0));
+      history_.force = Kokkos::View<double* [3], memory_space>("gs::history::force", slots);
+      history_.overlap = Kokkos::View<double*, memory_space>("gs::history::overlap", slots);
+      if (old_offsets.extent(0) > 0) carry_history(old, old_offsets, old_neighbors);
+    } else {
+      neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
+    }
     neighbor_seconds_ += t.seconds();
     report_.rebuilds = neighbors_.builds;
+  }
+
+  void carry_history(const History& old, const IntView& oo, const IntView& on) {
+    const History now = history_;
+    const auto no = neighbors_.offsets;
+    const auto nn = neighbors_.neighbors;
+    Kokkos::parallel_for("grainstate::history::carry", Kokkos::RangePolicy<Space>(0, particles_.size()),
+                         KOKKOS_LAMBDA(int i) {
+                           int a = oo(i);
+                           const int ae = oo(i + 1);
+                           for (int k = no(i); k < no(i + 1); ++k) {
+                             const int j = nn(k);
+                             while (a < ae && on(a) < j) ++a;
+                             if (a < ae && on(a) == j) {
+                               for (int c = 0; c < 3; ++c) now.force(k, c) = old.force(a, c);
+                               now.overlap(k) = old.overlap(a);
+                             }
+                           }
+                         });
   }
 
   // Cell dynamics (host scalars only), then the device half kick + drift + remap.
@@ -132,7 +186,11 @@ class EngineImpl final : public Engine {
       double r = rate[a];
       if (ax.mode == AxisControl::Mode::Stress) {
         const double area = V / cell_.L[a];
-        const double ldot = r * cell_.L[a] + dt * area * (report_.stress[a] - ax.value) / config_.cell.mass;
+        const double M = config_.cell.mass;
+        const double k = V * report_.affine_modulus / (cell_.L[a] * cell_.L[a]);
+        const double eta = 2.0 * config_.cell.damping * std::sqrt(k * M);
+        // semi-implicit in the damping term: stable for any eta
+        const double ldot = (r * cell_.L[a] + dt * area * (report_.stress[a] - ax.value) / M) / (1.0 + dt * eta / M);
         r = ldot / cell_.L[a];
         const double cap = config_.cell.max_strain_rate;
         r = r > cap ? cap : (r < -cap ? -cap : r);
@@ -153,27 +211,51 @@ class EngineImpl final : public Engine {
                             KickDrift<Vectors, Scalars>{particles_.x, particles_.v, particles_.f, particles_.mass,
                                                         neighbors_.reduced_at_build(), scale, cell_.L, dt},
                             Kokkos::Max<double>(max_d2));
+    if constexpr (kFriction) spin_kick(dt);
     if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
     compute_forces();
     kick(dt);
+    if constexpr (kFriction) report_.rotational_energy = spin_kick(dt);
     report_.step += 1;
     report_.time += dt;
+  }
+
+  double spin_kick(double dt) {
+    double e = 0;
+    Kokkos::parallel_reduce("grainstate::integrate::spin_kick", Kokkos::RangePolicy<Space>(0, particles_.size()),
+                            SpinKick<Vectors, Scalars>{particles_.omega, particles_.torque, particles_.mass,
+                                                       particles_.radius, dt},
+                            Kokkos::Sum<double>(e));
+    return e;
   }
 
   void compute_forces() {
     Kokkos::Profiling::pushRegion("grainstate::contacts");
     Kokkos::deep_copy(particles_.f, 0.0);
     scatter_.reset();
+    if constexpr (kFriction) {
+      Kokkos::deep_copy(particles_.torque, 0.0);
+      torque_scatter_.reset();
+    }
     PairStats stats;
-    using Kernel = PairForces<Space, Law, Vectors, Scalars, IntView, ScatterForces>;
-    Kokkos::parallel_reduce("grainstate::contacts::hertz", Kokkos::RangePolicy<Space>(0, particles_.size()),
-                            Kernel{law_, cell_, particles_.x, particles_.v, particles_.radius, particles_.mass,
-                                   neighbors_.offsets, neighbors_.neighbors, scatter_},
+    using Kernel = PairForces<Space, Law, Vectors, Scalars, IntView, ScatterForces, History>;
+    Kokkos::parallel_reduce(kFriction ? "grainstate::contacts::hertz_mindlin" : "grainstate::contacts::hertz",
+                            Kokkos::RangePolicy<Space>(0, particles_.size()),
+                            Kernel{law_, cell_, particles_.x, particles_.v, particles_.omega, particles_.radius,
+                                   particles_.mass, neighbors_.offsets, neighbors_.neighbors, scatter_,
+                                   torque_scatter_, history_, report_.dt},
                             SumMaxReducer<kPairSums, kPairMaxes>(stats));
     Kokkos::Experimental::contribute(particles_.f, scatter_);
+    if constexpr (kFriction) {
+      Kokkos::Experimental::contribute(particles_.torque, torque_scatter_);
+      report_.sliding_contacts = static_cast<int>(stats.sum[kSliding]);
+      report_.mean_mobilised_friction = stats.sum[kContacts] > 0 ? stats.sum[kMobilised] / stats.sum[kContacts] : 0.0;
+      report_.friction_work += stats.sum[kFrictionWork];
+    }
     Kokkos::Profiling::popRegion();
     for (int k = 0; k < 6; ++k) contact_virial_[k] = stats.sum[k];
     report_.elastic_energy = stats.sum[kElastic];
+    report_.affine_modulus = stats.sum[kStiffnessVirial] / (5.0 * cell_.volume());
     report_.contacts = static_cast<int>(stats.sum[kContacts]);
     report_.dissipated_energy += stats.sum[kDampingPower] * report_.dt;
     report_.max_overlap_ratio = stats.max[kOverlapRatio] > 0 ? stats.max[kOverlapRatio] : 0.0;
@@ -223,7 +305,9 @@ class EngineImpl final : public Engine {
     int total = 0;
     Kokkos::deep_copy(total, Kokkos::subview(count, n));
     Kokkos::View<int* [2], memory_space> pairs("gs::contacts::pairs", total);
-    Kokkos::View<double* [5], memory_space> data("gs::contacts::data", total);
+    Kokkos::View<double* [9], memory_space> data("gs::contacts::data", total);
+    const History hist = history_;
+    constexpr bool friction = kFriction;
     Kokkos::parallel_for("grainstate::contacts::fill", Range(0, n), KOKKOS_LAMBDA(int i) {
       int c = count(i);
       PairState p;
@@ -237,6 +321,8 @@ class EngineImpl final : public Engine {
         data(c, 2) = p.branch.x;
         data(c, 3) = p.branch.y;
         data(c, 4) = p.branch.z;
+        for (int a = 0; a < 3; ++a) data(c, 5 + a) = friction ? hist.force(k, a) : 0.0;
+        data(c, 8) = friction ? law.friction_limit(p.geometry) : 0.0;
         ++c;
       }
     });
@@ -249,6 +335,9 @@ class EngineImpl final : public Engine {
       out[c].overlap = hd(c, 0);
       out[c].normal_force = hd(c, 1);
       out[c].branch = {hd(c, 2), hd(c, 3), hd(c, 4)};
+      out[c].tangential_force = {hd(c, 5), hd(c, 6), hd(c, 7)};
+      const double ft = std::sqrt(hd(c, 5) * hd(c, 5) + hd(c, 6) * hd(c, 6) + hd(c, 7) * hd(c, 7));
+      out[c].sliding = kFriction && ft >= hd(c, 8) * (1.0 - 1e-9) && ft > 0;
     }
     return out;
   }
@@ -258,7 +347,8 @@ class EngineImpl final : public Engine {
   Law law_;
   Particles particles_;
   NeighborList<Space> neighbors_;
-  ScatterForces scatter_;
+  ScatterForces scatter_, torque_scatter_;
+  History history_;
   Cell cell_{};
   double contact_range_ = 0;
   double contact_virial_[6] = {0, 0, 0, 0, 0, 0};
@@ -268,10 +358,11 @@ class EngineImpl final : public Engine {
 
 template <class Space>
 std::unique_ptr<Engine> make_for_space(const State& s, const EngineConfig& c, const std::string& name) {
-  if (c.material.friction > 0.0) {
-    throw std::runtime_error("material.friction > 0: the frictional contact model is not built yet (issue 3); "
-                             "set material.friction = 0");
-  }
+  const bool frictional = c.model == ContactModel::Frictional ||
+                          (c.model == ContactModel::Auto && c.material.friction > 0.0);
+  if (!frictional && c.material.friction > 0.0)
+    throw std::runtime_error("friction > 0 requested with the frictionless contact model");
+  if (frictional) return std::make_unique<EngineImpl<Space, FrictionalHertzMindlin>>(s, c, name);
   return std::make_unique<EngineImpl<Space, FrictionlessHertz>>(s, c, name);
 }
 

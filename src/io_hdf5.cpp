@@ -1,8 +1,10 @@
 // HDF5 state files. Layout (format "grainstate-state", version 1):
 //   /            attrs: format, version, time, step, stage, scene_toml, parameters
 //   /cell        length[3], rate[3]
-//   /particles   id[N] (int64), position[N][3], velocity[N][3], force[N][3], radius[N], mass[N]
-//   /contacts    pairs[Nc][2] (int32, particle indices), overlap[Nc], normal_force[Nc], branch[Nc][3]
+//   /particles   id[N] (int64), position[N][3], velocity[N][3], force[N][3], radius[N], mass[N],
+//                angular_velocity[N][3] (frictional samples only)
+//   /contacts    pairs[Nc][2] (int32, particle indices), overlap[Nc], normal_force[Nc], branch[Nc][3],
+//                tangential_force[Nc][3], sliding[Nc] (int, 1 at the Coulomb limit)
 #include <hdf5.h>
 #include <fmt/format.h>
 
@@ -153,23 +155,31 @@ void write_state(const std::string& path, const Snapshot& s, const StateFileInfo
     write_dataset(part, "force", force.data()->data(), n, 3);
     write_dataset(part, "radius", p.radius.data(), n, 1);
     write_dataset(part, "mass", p.mass.data(), n, 1);
+    if (p.angular_velocity.size() == n) write_dataset(part, "angular_velocity", p.angular_velocity.data()->data(), n, 3);
 
     const hsize_t nc = s.contacts.size();
     std::vector<int> pairs(2 * nc);
-    std::vector<double> overlap(nc), fn(nc), branch(3 * nc);
+    std::vector<double> overlap(nc), fn(nc), branch(3 * nc), ft(3 * nc);
+    std::vector<int> sliding(nc);
     for (hsize_t c = 0; c < nc; ++c) {
       const auto& k = s.contacts[c];
       pairs[2 * c] = k.i;
       pairs[2 * c + 1] = k.j;
       overlap[c] = k.overlap;
       fn[c] = k.normal_force;
-      for (int a = 0; a < 3; ++a) branch[3 * c + a] = k.branch[a];
+      for (int a = 0; a < 3; ++a) {
+        branch[3 * c + a] = k.branch[a];
+        ft[3 * c + a] = k.tangential_force[a];
+      }
+      sliding[c] = k.sliding ? 1 : 0;
     }
     Handle con{H5Gcreate2(file, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose};
     write_dataset(con, "pairs", pairs.data(), nc, 2);
     write_dataset(con, "overlap", overlap.data(), nc, 1);
     write_dataset(con, "normal_force", fn.data(), nc, 1);
     write_dataset(con, "branch", branch.data(), nc, 3);
+    write_dataset(con, "tangential_force", ft.data(), nc, 3);
+    write_dataset(con, "sliding", sliding.data(), nc, 1);
     check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + tmp);
   }
   std::filesystem::rename(tmp, path);
@@ -230,6 +240,13 @@ Snapshot read_state(const std::string& path, StateFileInfo* info) {
       s.force[i][a] = force[3 * i + a];
     }
   }
+  if (H5Lexists(file, "particles/angular_velocity", H5P_DEFAULT) > 0) {
+    auto w = r.dataset<double>("particles/angular_velocity", 3, &rows);
+    if (rows != n) r.fail("particles/angular_velocity has the wrong length");
+    p.angular_velocity.resize(n);
+    for (hsize_t i = 0; i < n; ++i)
+      for (int a = 0; a < 3; ++a) p.angular_velocity[i][a] = w[3 * i + a];
+  }
   hsize_t nc = 0;
   auto pairs = r.dataset<int>("contacts/pairs", 2, &nc);
   auto overlap = r.dataset<double>("contacts/overlap", 1, &rows);
@@ -238,6 +255,10 @@ Snapshot read_state(const std::string& path, StateFileInfo* info) {
   if (rows != nc) r.fail("contacts/normal_force has the wrong length");
   auto branch = r.dataset<double>("contacts/branch", 3, &rows);
   if (rows != nc) r.fail("contacts/branch has the wrong length");
+  auto ft = r.dataset<double>("contacts/tangential_force", 3, &rows);
+  if (rows != nc) r.fail("contacts/tangential_force has the wrong length");
+  auto sliding = r.dataset<int>("contacts/sliding", 1, &rows);
+  if (rows != nc) r.fail("contacts/sliding has the wrong length");
   s.contacts.resize(nc);
   for (hsize_t c = 0; c < nc; ++c) {
     auto& k = s.contacts[c];
@@ -247,7 +268,11 @@ Snapshot read_state(const std::string& path, StateFileInfo* info) {
       r.fail(fmt::format("contact {} names a particle out of range", c));
     k.overlap = overlap[c];
     k.normal_force = fn[c];
-    for (int a = 0; a < 3; ++a) k.branch[a] = branch[3 * c + a];
+    for (int a = 0; a < 3; ++a) {
+      k.branch[a] = branch[3 * c + a];
+      k.tangential_force[a] = ft[3 * c + a];
+    }
+    k.sliding = sliding[c] != 0;
   }
   return s;
 }

@@ -76,6 +76,7 @@ nlohmann::json measurements_json(const analysis::Measurements& m) {
   j["mean_diameter"] = m.mean_diameter;
   j["bulk_voigt"] = m.bulk_voigt;
   j["bulk_reuss"] = m.bulk_reuss;
+  j["sliding_fraction"] = m.backbone.backbone_contacts > 0 ? double(m.sliding_contacts) / m.backbone.backbone_contacts : 0.0;
   return j;
 }
 
@@ -128,6 +129,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
     CellControl cc;
     for (auto& ax : cc.axis) ax = {AxisControl::Mode::Stress, P};
     cc.mass = ec.cell.mass;
+    cc.damping = num.cell_damping;
     cc.max_strain_rate = num.max_inertia_number * std::sqrt(sc.d_mean * P / sc.m_mean);
     engine->set_cell_control(cc);
     engine->set_time_step(stable_time_step(scene, initial.particles, P, engine->report().max_contact_frequency));
@@ -237,6 +239,8 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   j["particle_steps_per_second"] = result.steps * static_cast<double>(initial.particles.size()) / result.wall_seconds;
   j["seed"] = scene.sample.seed;
   j["kinetic_energy"] = r.kinetic_energy;
+  j["frictional"] = engine->frictional();
+  j["mean_mobilised_friction"] = r.mean_mobilised_friction;
   j["elastic_energy"] = r.elastic_energy;
   nlohmann::json st = nlohmann::json::array();
   for (const auto& s : result.stages)

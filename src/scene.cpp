@@ -181,6 +181,7 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
     t.get("time_step_factor", n.time_step_factor);
     t.get("skin", n.skin);
     t.get("cell_mass_factor", n.cell_mass_factor);
+    t.get("cell_damping", n.cell_damping);
     t.get("max_inertia_number", n.max_inertia_number);
     t.get("max_overlap", n.max_overlap);
     t.get("backend", n.backend);
@@ -189,6 +190,7 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
             "must lie in (0, 2] (units of 1/omega_max)");
     require(n.skin > 0 && n.skin <= 1, t, "skin", "must lie in (0, 1] (fraction of the largest diameter)");
     require(n.cell_mass_factor > 0, t, "cell_mass_factor", "must be positive");
+    require(n.cell_damping >= 0, t, "cell_damping", "must be non-negative");
     require(n.max_inertia_number > 0, t, "max_inertia_number", "must be positive");
     require(n.max_overlap > 0 && n.max_overlap < 1, t, "max_overlap", "must lie in (0, 1)");
   }

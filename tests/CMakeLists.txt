@@ -5,7 +5,8 @@ add_executable(grainstate_tests
   test_neighbors.cpp
   test_engine.cpp
   test_scene_io.cpp
-  test_procedure_a.cpp)
+  test_procedure_a.cpp
+  test_friction.cpp)
 target_link_libraries(grainstate_tests PRIVATE gs_app GTest::gtest)
 include(GoogleTest)
 gtest_discover_tests(grainstate_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")

@@ -54,7 +54,7 @@ TYPED_TEST(NeighborListTest, MatchesBruteForceWhileTheCellShrinks) {
   sp.seed = 7;
   gs::State s = gs::make_granular_gas(sp);
   gs::ParticleViews<Space> p;
-  p.upload(s.particles);
+  p.upload(s.particles, false);
   gs::Cell cell;
   cell.L = {s.cell.length[0], s.cell.length[1] * 0.9, s.cell.length[2] * 1.1};  // non-cubic
   double rmax = 0;
@@ -127,7 +127,7 @@ TYPED_TEST(NeighborListTest, SmallBoxWithOneBinPerAxis) {
   sp.solid_fraction = 0.3;
   gs::State s = gs::make_granular_gas(sp);
   gs::ParticleViews<Space> p;
-  p.upload(s.particles);
+  p.upload(s.particles, false);
   gs::Cell cell;
   cell.L = {s.cell.length[0], s.cell.length[1], s.cell.length[2]};
   const double range = 1e-3;

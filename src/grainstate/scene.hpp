@@ -30,9 +30,10 @@ struct MaterialSection {
 };
 
 struct NumericsParams {
-  double time_step_factor = 0.1;    // dt = factor / max sqrt(K_N / m*)
+  double time_step_factor = 0.2;    // dt = factor / max sqrt(K_N / m*)
   double skin = 0.1;                // Verlet skin / largest diameter
   double cell_mass_factor = 1.0;    // cell inertia M / total particle mass
+  double cell_damping = 0.0;        // cell damping, fraction of critical on the affine cell stiffness
   double max_inertia_number = 1e-2; // caps |dL/dt| / L at I sqrt(a P / m)
   double max_overlap = 0.1;         // blow-up: largest h / diameter allowed
   std::string backend = "default";

@@ -20,6 +20,7 @@ struct Measurements {
   double max_force_ratio = 0;     // max_i |F_i| / (a^2 P), over backbone particles
   double bulk_voigt = 0;          // (a P / 2) <F/h> / <F>   (frictionless, prestress neglected; physics.md)
   double bulk_reuss = 0;          // (a P / 2) <F> / <F h>
+  int sliding_contacts = 0;       // force-carrying contacts at the Coulomb limit
 };
 
 // `min_contacts`: 4 for frictionless backbones, 2 for frictional ones.

@@ -12,6 +12,7 @@ namespace gs {
 struct PairState {
   Vec3 branch;  // from i to j, minimum image
   Vec3 normal;  // branch / |branch|
+  Vec3 vrel;    // v_j - v_i + affine flow (centre velocities)
   double distance;
   PairGeometry geometry;
 };
@@ -34,49 +35,91 @@ KOKKOS_INLINE_FUNCTION bool touching_pair(const Cell& cell, const Vectors& x, co
   const double mi = mass(i), mj = mass(j);
   out.branch = d;
   out.normal = n;
+  out.vrel = vrel;
   out.distance = dist;
   out.geometry = {h, kmath::sqrt(rstar * h), mi * mj / (mi + mj), -dot(vrel, n)};
   return true;
 }
 
 // Reduced quantities: sums then maxima.
-enum PairSum { kSxx, kSyy, kSzz, kSyz, kSxz, kSxy, kElastic, kContacts, kDampingPower, kPairSums };
+enum PairSum {
+  kSxx, kSyy, kSzz, kSyz, kSxz, kSxy, kElastic, kContacts, kDampingPower,
+  kSliding, kMobilised, kFrictionWork, kStiffnessVirial, kPairSums
+};
 enum PairMax { kOverlapRatio, kFrequency2, kPairMaxes };
 using PairStats = SumMax<kPairSums, kPairMaxes>;
 
-template <class Space, class Law, class Vectors, class Scalars, class IntView, class Scatter>
+// Tangential contact history, one entry per Verlet-list slot (frictional engines only).
+template <class MemSpace>
+struct TangentialHistory {
+  Kokkos::View<double* [3], MemSpace> force;  // stored F_T (on j from i)
+  Kokkos::View<double*, MemSpace> overlap;    // h at the last step (0: not touching)
+};
+
+template <class Space, class Law, class Vectors, class Scalars, class IntView, class Scatter, class History>
 struct PairForces {
   Law law;
   Cell cell;
-  Vectors x, v;
+  Vectors x, v, omega;
   Scalars radius, mass;
   IntView offsets, neighbors;
-  Scatter force;
+  Scatter force, torque;
+  History history;
+  double dt;
 
   KOKKOS_INLINE_FUNCTION void operator()(int i, PairStats& acc) const {
     auto f = force.access();
     Vec3 fi{};
+    [[maybe_unused]] Vec3 ti{};
     for (int k = offsets(i); k < offsets(i + 1); ++k) {
       const int j = neighbors(k);
       PairState p;
-      if (!touching_pair(cell, x, v, radius, mass, i, j, p)) continue;
+      if (!touching_pair(cell, x, v, radius, mass, i, j, p)) {
+        if constexpr (Law::has_friction) {
+          history.force(k, 0) = history.force(k, 1) = history.force(k, 2) = 0.0;
+          history.overlap(k) = 0.0;
+        }
+        continue;
+      }
       const auto nf = law.normal_force(p.geometry);
-      const Vec3 fj = nf.force * p.normal;  // force on j from i
+      Vec3 fj = nf.force * p.normal;  // force on j from i
+      if constexpr (Law::has_friction) {
+        const double ri = radius(i), rj = radius(j);
+        const Vec3 spin = ri * load3(omega, i) + rj * load3(omega, j);
+        const Vec3 vc = p.vrel - cross(spin, p.normal);  // relative velocity at the contact point
+        const Vec3 du = dt * (vc - dot(vc, p.normal) * p.normal);
+        const auto tr = law.friction.update(load3(history.force, k), p.normal, du, p.geometry, history.overlap(k),
+                                            nf.force);
+        store3(history.force, k, tr.force);
+        history.overlap(k) = p.geometry.overlap;
+        fj = fj + tr.force;
+        const Vec3 nxt = cross(p.normal, tr.force);
+        auto t = torque.access();
+        ti = ti - ri * nxt;
+        t(j, 0) -= rj * nxt.x;
+        t(j, 1) -= rj * nxt.y;
+        t(j, 2) -= rj * nxt.z;
+        const double cap = law.friction.mu * nf.force;
+        acc.sum[kSliding] += tr.sliding ? 1.0 : 0.0;
+        acc.sum[kMobilised] += cap > 0 ? kmath::sqrt(norm2(tr.force)) / cap : 0.0;
+        acc.sum[kFrictionWork] += tr.dissipation;
+      }
       fi = fi - fj;
       f(j, 0) += fj.x;
       f(j, 1) += fj.y;
       f(j, 2) += fj.z;
-      // contact virial F ⊗ branch (symmetric for central forces)
-      const double w = nf.force * p.distance;
-      acc.sum[kSxx] += w * p.normal.x * p.normal.x;
-      acc.sum[kSyy] += w * p.normal.y * p.normal.y;
-      acc.sum[kSzz] += w * p.normal.z * p.normal.z;
-      acc.sum[kSyz] += w * p.normal.y * p.normal.z;
-      acc.sum[kSxz] += w * p.normal.x * p.normal.z;
-      acc.sum[kSxy] += w * p.normal.x * p.normal.y;
+      // contact virial F ⊗ branch, symmetric part
+      const Vec3 d = p.branch;
+      acc.sum[kSxx] += fj.x * d.x;
+      acc.sum[kSyy] += fj.y * d.y;
+      acc.sum[kSzz] += fj.z * d.z;
+      acc.sum[kSyz] += 0.5 * (fj.y * d.z + fj.z * d.y);
+      acc.sum[kSxz] += 0.5 * (fj.x * d.z + fj.z * d.x);
+      acc.sum[kSxy] += 0.5 * (fj.x * d.y + fj.y * d.x);
       acc.sum[kElastic] += law.normal.energy(p.geometry);
       acc.sum[kContacts] += 1.0;
       acc.sum[kDampingPower] += (nf.force - nf.elastic) * p.geometry.overlap_rate;
+      acc.sum[kStiffnessVirial] += nf.stiffness * p.distance * p.distance;
       const double rmin = radius(i) < radius(j) ? radius(i) : radius(j);
       const double ratio = p.geometry.overlap / (2.0 * rmin);
       if (ratio > acc.max[kOverlapRatio]) acc.max[kOverlapRatio] = ratio;
@@ -86,6 +129,12 @@ struct PairForces {
     f(i, 0) += fi.x;
     f(i, 1) += fi.y;
     f(i, 2) += fi.z;
+    if constexpr (Law::has_friction) {
+      auto t = torque.access();
+      t(i, 0) += ti.x;
+      t(i, 1) += ti.y;
+      t(i, 2) += ti.z;
+    }
   }
 };
 

@@ -2,7 +2,7 @@
 // Contact laws composed of parts (MercuryDPM style): a normal elastic part, a normal dissipative part
 // and a friction part. Each part is a small trivially copyable struct; the pair loop only sees the
 // composed law. A part that does nothing (NoFriction) removes its work at compile time.
-#include "grainstate/kernels/compat.hpp"
+#include "grainstate/kernels/vec3.hpp"
 
 namespace gs {
 
@@ -41,6 +41,47 @@ struct NoFriction {
   static constexpr bool enabled = false;
 };
 
+// Simplified Cattaneo-Mindlin-Deresiewicz: K_T = 8 G* sqrt(R* h), incremental elastic update from the
+// tangential displacement increment, Coulomb cap mu F_N, and the Elata-Berryman rescaling of the stored
+// force by K_T(h) / K_T(h_prev) when the overlap decreases (no energy created in closed cycles).
+struct MindlinTangential {
+  static constexpr bool enabled = true;
+  double g_star;  // G* = (sum (2 - nu)/G)^-1
+  double mu;
+  bool elata_berryman = true;  // off only to show, in a test, the energy a closed cycle creates without it
+
+  KOKKOS_INLINE_FUNCTION double stiffness(const PairGeometry& g) const { return 8.0 * g_star * g.sqrt_rh; }
+
+  struct Result {
+    Vec3 force;         // on j from i, in the tangent plane
+    bool sliding;
+    double dissipation; // J, frictional work of this step (sliding only)
+  };
+  // ft: stored force (previous step, old tangent plane); n: current normal (i -> j); du: tangential
+  // displacement increment of j relative to i at the contact point; h_prev: overlap at the previous step
+  // (0 for a new contact); fn: current normal force.
+  KOKKOS_INLINE_FUNCTION Result update(Vec3 ft, Vec3 n, Vec3 du, const PairGeometry& g, double h_prev,
+                                       double fn) const {
+    // keep the stored force in the current tangent plane, preserving its magnitude
+    const double f2_old = norm2(ft);
+    ft = ft - dot(ft, n) * n;
+    const double f2_new = norm2(ft);
+    if (f2_new > 0.0) ft = kmath::sqrt(f2_old / f2_new) * ft;
+    if (elata_berryman && h_prev > 0.0 && g.overlap < h_prev) ft = kmath::sqrt(g.overlap / h_prev) * ft;  // Elata-Berryman
+    const Vec3 trial = ft - stiffness(g) * du;
+    const double cap = mu * fn;
+    const double t2 = norm2(trial);
+    if (t2 > cap * cap) {
+      const double t = kmath::sqrt(t2);
+      const Vec3 capped = (cap / t) * trial;
+      // work dissipated by the slip: (|trial| - cap) * cap / K_T (elastic energy not stored)
+      const double kt = stiffness(g);
+      return {capped, true, kt > 0 ? (t - cap) * cap / kt : 0.0};
+    }
+    return {trial, false, 0.0};
+  }
+};
+
 template <class Normal, class Damping, class Friction>
 struct ContactLaw {
   Normal normal;
@@ -59,8 +100,14 @@ struct ContactLaw {
     fn = fn > 0.0 ? fn : 0.0;
     return {fn, fe, kn};
   }
+  // Coulomb limit mu F_N of the current normal force (0 without friction).
+  KOKKOS_INLINE_FUNCTION double friction_limit(const PairGeometry& g) const {
+    if constexpr (has_friction) return friction.mu * normal_force(g).force;
+    return 0.0;
+  }
 };
 
 using FrictionlessHertz = ContactLaw<HertzNormal, ViscousDamping, NoFriction>;
+using FrictionalHertzMindlin = ContactLaw<HertzNormal, ViscousDamping, MindlinTangential>;
 
 }  // namespace gs

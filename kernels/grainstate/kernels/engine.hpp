@@ -27,14 +27,21 @@ struct AxisControl {
 
 // Parrinello-Rahman-like cell dynamics: M dLdot_a/dt = A_a (sigma_aa,internal - sigma_aa,prescribed),
 // A_a = V / L_a; |Ldot_a / L_a| <= max_strain_rate.
+// Damping: - eta_a dL_a/dt with eta_a = 2 damping sqrt(k_a M), k_a = V C / L_a^2 the cell's spring constant
+// estimated from the affine (Voigt) modulus of the current contacts, C = sum K_N d^2 / (5 V).
 struct CellControl {
   std::array<AxisControl, 3> axis{};
   double mass = 1.0;             // kg
   double max_strain_rate = 1e3;  // 1/s
+  double damping = 1.0;          // fraction of critical, on the affine estimate of the cell stiffness
 };
+
+// Which compiled contact model runs. Auto: frictional when material.friction > 0.
+enum class ContactModel { Auto, Frictionless, Frictional };
 
 struct EngineConfig {
   MaterialParams material;
+  ContactModel model = ContactModel::Auto;
   CellControl cell;
   double skin = 0.0;       // m, Verlet skin
   double time_step = 0.0;  // s
@@ -47,11 +54,16 @@ struct StepReport {
   std::array<double, 6> stress{};  // total stress, Voigt order xx yy zz yz xz xy (Pa, compression > 0)
   double kinetic_energy = 0;       // J, fluctuating motion
   double loaded_kinetic_energy = 0;  // J, of the particles that touch at least one other (free rattlers excluded)
+  double rotational_energy = 0;    // J (frictional engines)
+  double friction_work = 0;        // J, cumulative sliding dissipation (frictional engines)
+  int sliding_contacts = 0;        // contacts at the Coulomb limit
+  double mean_mobilised_friction = 0;  // <|F_T| / (mu F_N)> over contacts
   double elastic_energy = 0;       // J, stored in contacts
   double dissipated_energy = 0;    // J, cumulative viscous dissipation since the engine started
   double max_force = 0;            // N, largest net force on a particle
   double max_overlap_ratio = 0;    // largest h / (2 min(Ri, Rj))
   double max_contact_frequency = 0;  // 1/s, largest sqrt(K_N / m*) over contacts
+  double affine_modulus = 0;       // Pa, sum K_N d^2 / (5 V): Voigt estimate of C11 (cell damping)
   int contacts = 0;
   int rebuilds = 0;
   std::array<double, 3> length{};
@@ -70,9 +82,11 @@ class Engine {
   virtual void set_cell_control(const CellControl& c) = 0;
   virtual void set_time_step(double dt) = 0;
   virtual void set_material(const MaterialParams& m) = 0;
+  virtual void rebuild_neighbors() = 0;  // force a Verlet-list rebuild now (history is carried over)
   virtual State state() const = 0;
   virtual Snapshot snapshot() const = 0;
   virtual std::string backend() const = 0;
+  virtual bool frictional() const = 0;           // compiled with tangential forces and rotations
   virtual int concurrency() const = 0;           // threads (host) or resident threads (device)
   virtual std::size_t device_bytes() const = 0;  // memory held by the engine's Views
   virtual double neighbor_seconds() const = 0;   // wall time spent rebuilding the list

@@ -61,4 +61,21 @@ struct Kick {
   }
 };
 
+// Half kick of the angular velocities (frictional engines only): omega += dt/2 torque / I, I = 0.4 m r^2;
+// reduces the rotational kinetic energy.
+template <class Vectors, class Scalars>
+struct SpinKick {
+  Vectors omega;
+  typename Vectors::const_type torque;
+  Scalars mass, radius;
+  double dt;
+
+  KOKKOS_INLINE_FUNCTION void operator()(int i, double& energy) const {
+    const double inertia = 0.4 * mass(i) * radius(i) * radius(i);
+    const Vec3 w = load3(omega, i) + (0.5 * dt / inertia) * load3(torque, i);
+    store3(omega, i, w);
+    energy += 0.5 * inertia * norm2(w);
+  }
+};
+
 }  // namespace gs

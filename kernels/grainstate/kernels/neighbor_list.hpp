@@ -1,7 +1,8 @@
 #pragma once
 // Half Verlet list (pairs i < j, stored under i) in CSR form, built from a cell binning:
 // bin count -> scan -> fill, then neighbour count -> scan -> fill (Cabana style). Deterministic:
-// particles inside a bin are ordered by index, so the same input gives the same list at any thread count.
+// particles inside a bin are ordered by index, so the same input gives the same list at any thread count,
+// and every row is sorted by partner index.
 #include <stdexcept>
 #include <string>
 
@@ -176,7 +177,17 @@ class NeighborList {
     Kokkos::parallel_for(
         "grainstate::neighbors::fill", Range(0, n), KOKKOS_LAMBDA(int i) {
           const int base = offs(i);
-          visit(i, [&](int r, int j) { neigh(base + r) = j; });
+          const int n_i = visit(i, [&](int r, int j) { neigh(base + r) = j; });
+          // rows sorted by partner: contact history is carried over by merging old and new rows
+          for (int k = base + 1; k < base + n_i; ++k) {
+            const int v = neigh(k);
+            int m = k - 1;
+            while (m >= base && neigh(m) > v) {
+              neigh(m + 1) = neigh(m);
+              --m;
+            }
+            neigh(m + 1) = v;
+          }
         });
     L_build_ = cell.L;
     ++builds;

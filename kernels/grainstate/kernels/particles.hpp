@@ -15,6 +15,7 @@ struct ParticleViews {
   using Scalars = Kokkos::View<double*, memory_space>;
 
   Vectors x, v, f;            // position, velocity (fluctuation), net force
+  Vectors omega, torque;      // angular velocity, net torque: allocated for frictional engines only
   Scalars radius, mass;
   Kokkos::View<std::int64_t*, memory_space> id;
 
@@ -24,9 +25,21 @@ struct ParticleViews {
       : x("gs::x", n), v("gs::v", n), f("gs::f", n), radius("gs::radius", n), mass("gs::mass", n),
         id("gs::id", n) {}
 
-  void upload(const ParticleData& p) {
+  bool rotations() const { return omega.extent(0) > 0; }
+
+  void upload(const ParticleData& p, bool with_rotations) {
     const int n = static_cast<int>(p.size());
     *this = ParticleViews(n);
+    if (with_rotations) {
+      omega = Vectors("gs::omega", n);
+      torque = Vectors("gs::torque", n);
+      if (p.angular_velocity.size() == p.size()) {
+        auto ho = Kokkos::create_mirror_view(omega);
+        for (int i = 0; i < n; ++i)
+          for (int a = 0; a < 3; ++a) ho(i, a) = p.angular_velocity[i][a];
+        Kokkos::deep_copy(omega, ho);
+      }
+    }
     auto hx = Kokkos::create_mirror_view(x);
     auto hv = Kokkos::create_mirror_view(v);
     auto hr = Kokkos::create_mirror_view(radius);
@@ -64,6 +77,13 @@ struct ParticleViews {
       p.radius[i] = hr(i);
       p.mass[i] = hm(i);
       p.id[i] = hid(i);
+    }
+    p.angular_velocity.clear();
+    if (rotations()) {
+      auto ho = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), omega);
+      p.angular_velocity.resize(n);
+      for (int i = 0; i < n; ++i)
+        for (int a = 0; a < 3; ++a) p.angular_velocity[i][a] = ho(i, a);
     }
   }
 };

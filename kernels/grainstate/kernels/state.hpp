@@ -15,6 +15,7 @@ struct ParticleData {
   std::vector<Vec3d> velocity;   // m/s, fluctuation about the affine cell flow
   std::vector<double> radius;    // m
   std::vector<double> mass;      // kg
+  std::vector<Vec3d> angular_velocity;  // rad/s; empty for frictionless samples (no rotations)
   std::size_t size() const { return id.size(); }
   void resize(std::size_t n) {
     id.resize(n);
@@ -45,6 +46,8 @@ struct Contact {
   double overlap = 0;      // h = Ri + Rj - |branch|, m
   double normal_force = 0; // N, elastic + viscous, >= 0
   Vec3d branch{};          // from centre i to centre j (minimum image), m
+  Vec3d tangential_force{};  // N, on j from i (zero when frictionless)
+  bool sliding = false;      // |F_T| at the Coulomb limit
 };
 
 struct Snapshot {

@@ -1,0 +1,230 @@
+// The frictional contact model: Mindlin tangential stiffness, Coulomb cap, Elata-Berryman correction,
+// rolling, the mu = 0 limit, and contact history across neighbour-list rebuilds.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "grainstate/analysis/measurements.hpp"
+#include "grainstate/initial.hpp"
+#include "grainstate/kernels/contact_law.hpp"
+#include "grainstate/kernels/engine.hpp"
+
+namespace {
+
+constexpr double kE = 70e9, kNu = 0.3, kD = 1e-3, kRho = 2500;
+
+gs::MindlinTangential mindlin(double mu, bool eb = true) {
+  const double g = kE / (2 * (1 + kNu));
+  return {g / (2 * (2 - kNu)), mu, eb};
+}
+const double kEStar = kE / (2 * (1 - kNu * kNu));
+gs::PairGeometry geom(double h) { return {h, std::sqrt(kD / 4 * h), 1e-6, 0.0}; }
+double hertz(double h) { return gs::HertzNormal{kEStar}.force(geom(h)); }
+
+TEST(Mindlin, StiffnessRatioMatchesTheFormula) {
+  const auto t = mindlin(0.3);
+  for (double h : {1e-8, 1e-6}) {
+    const double kn = gs::HertzNormal{kEStar}.stiffness(geom(h));
+    EXPECT_NEAR(t.stiffness(geom(h)) / kn, 2 * (1 - kNu) / (2 - kNu), 1e-12);
+  }
+  EXPECT_NEAR(2 * (1 - kNu) / (2 - kNu), 0.8235, 1e-4);  // physics.md
+}
+
+TEST(Mindlin, SticksBelowCoulombAndSlidesAtIt) {
+  const auto t = mindlin(0.3);
+  const double h = 1e-7, fn = hertz(h), kt = t.stiffness(geom(h));
+  const gs::Vec3 n{0, 0, 1};
+  gs::Vec3 ft{};
+  const double du = 1e-3 * 0.3 * fn / kt;  // 1000 increments reach the threshold
+  int first_slide = -1;
+  for (int k = 0; k < 1500; ++k) {
+    const auto r = t.update(ft, n, {du, 0, 0}, geom(h), h, fn);
+    ft = r.force;
+    if (k < 990) {
+      EXPECT_FALSE(r.sliding);
+      EXPECT_NEAR(-ft.x, kt * du * (k + 1), 1e-9 * fn) << "elastic: F_T = K_T u";
+    }
+    if (r.sliding && first_slide < 0) first_slide = k;
+  }
+  EXPECT_NEAR(first_slide, 999, 1);
+  EXPECT_NEAR(std::sqrt(gs::norm2(ft)), 0.3 * fn, 1e-12 * fn) << "sliding at mu F_N";
+  EXPECT_LT(ft.x, 0.0) << "opposes the displacement of j relative to i";
+  // reversing the motion unloads elastically at once
+  const auto back = t.update(ft, n, {-du, 0, 0}, geom(h), h, fn);
+  EXPECT_FALSE(back.sliding);
+  EXPECT_NEAR(back.force.x, ft.x + kt * du, 1e-9 * fn);
+}
+
+// (1) tangential load at high overlap, (2) normal unloading, (3) tangential unloading, (4) normal reloading:
+// a closed displacement cycle. Returns (final stored energy) - (work done on the contact).
+double energy_created(bool eb) {
+  const auto t = mindlin(10.0, eb);  // never slides
+  const gs::Vec3 n{0, 0, 1};
+  const double h1 = 2e-7, h0 = 0.5e-7, U = 2e-8;
+  const int steps = 2000;
+  gs::Vec3 ft{};
+  double h = h1, work = 0;
+  auto move_u = [&](double du_total) {
+    for (int k = 0; k < steps; ++k) {
+      const double du = du_total / steps;
+      const auto r = t.update(ft, n, {du, 0, 0}, geom(h), h, hertz(h));
+      // force on j is r.force; j moves by du: work done on the contact = - F_T . du (trapezoid)
+      work += -0.5 * (ft.x + r.force.x) * du;
+      ft = r.force;
+    }
+  };
+  auto move_h = [&](double h_to) {
+    for (int k = 0; k < steps; ++k) {
+      const double hn = h + (h_to - h1 + h1 - h) / (steps - k);
+      const auto r = t.update(ft, n, {0, 0, 0}, geom(hn), h, hertz(hn));
+      ft = r.force;
+      h = hn;
+    }
+  };
+  move_u(U);
+  move_h(h0);
+  move_u(-U);
+  move_h(h1);
+  const double stored = gs::norm2(ft) / (2 * t.stiffness(geom(h)));
+  return stored - work;  // the Hertz normal work is zero over the closed cycle
+}
+
+TEST(Mindlin, ElataBerrymanClosedCycleCreatesNoEnergy) {
+  const double with = energy_created(true), without = energy_created(false);
+  EXPECT_LE(with, 1e-20);     // no energy created (the correction dissipates a little)
+  EXPECT_GT(without, 1e-18);  // without the correction the same cycle creates energy
+  std::printf("[ info ] closed cycle: energy created %.3g J with the correction, %.3g J without\n", with, without);
+}
+
+// ---- through the engine --------------------------------------------------------------------
+gs::EngineConfig cfg(const std::string& backend, double mu, gs::ContactModel model) {
+  gs::EngineConfig c;
+  c.backend = backend;
+  c.skin = 1e-4;
+  c.time_step = 2e-8;
+  c.material.damping_ratio = 0.3;
+  c.material.friction = mu;
+  c.model = model;
+  for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::Stress, 1e5};
+  c.cell.mass = 1e-4;
+  c.cell.max_strain_rate = 50;
+  return c;
+}
+
+gs::State squeezed(int n, std::uint64_t seed) {
+  gs::SampleParams sp;
+  sp.particles = n;
+  sp.solid_fraction = 0.3;
+  sp.seed = seed;
+  sp.velocity = 0.01;
+  gs::State s = gs::make_granular_gas(sp);
+  for (auto& x : s.particles.position)
+    for (double& v : x) v *= 0.8;
+  for (double& L : s.cell.length) L *= 0.8;
+  return s;
+}
+
+class FrictionBackend : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(FrictionBackend, RollingWithoutSlidingLoadsNoTangentialForce) {
+  gs::State s;
+  s.particles.resize(2);
+  const double L = 10 * kD, m = kRho * M_PI * kD * kD * kD / 6, V = 0.01;
+  s.cell.length = {L, L, L};
+  s.particles.angular_velocity.assign(2, {0, 0, 0});
+  for (int i = 0; i < 2; ++i) {
+    s.particles.id[i] = i;
+    s.particles.radius[i] = kD / 2;
+    s.particles.mass[i] = m;
+    s.particles.position[i] = {L / 2 + i * (kD - 1e-7), L / 2, L / 2};
+    s.particles.velocity[i] = {0, 0, 0};
+  }
+  auto run = [&](bool rolling) {
+    auto st = s;
+    st.particles.velocity[1] = {0, V, 0};
+    if (rolling) st.particles.angular_velocity[1] = {0, 0, V / (kD / 2)};
+    auto c = cfg(GetParam(), 0.5, gs::ContactModel::Frictional);
+    c.material.damping_ratio = 0;
+    for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 0.0};
+    c.time_step = 1e-9;
+    auto e = gs::make_engine(st, c);
+    e->advance(20);
+    const auto snap = e->snapshot();
+    EXPECT_EQ(snap.contacts.size(), 1u);
+    return std::sqrt(snap.contacts.at(0).tangential_force[0] * snap.contacts.at(0).tangential_force[0] +
+                     snap.contacts.at(0).tangential_force[1] * snap.contacts.at(0).tangential_force[1] +
+                     snap.contacts.at(0).tangential_force[2] * snap.contacts.at(0).tangential_force[2]);
+  };
+  const double sliding = run(false), rolling = run(true);
+  EXPECT_GT(sliding, 0.0);
+  EXPECT_LT(rolling, 1e-6 * sliding);
+}
+
+TEST_P(FrictionBackend, ZeroFrictionReproducesTheFrictionlessEngine) {
+  const auto s = squeezed(300, 21);
+  auto a = gs::make_engine(s, cfg(GetParam(), 0.0, gs::ContactModel::Frictionless));
+  auto b = gs::make_engine(s, cfg(GetParam(), 0.0, gs::ContactModel::Frictional));
+  EXPECT_FALSE(a->frictional());
+  EXPECT_TRUE(b->frictional());
+  a->advance(300);
+  b->advance(300);
+  const auto sa = a->state(), sb = b->state();
+  for (std::size_t i = 0; i < sa.particles.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_NEAR(sa.particles.position[i][k], sb.particles.position[i][k], 1e-15);
+      ASSERT_NEAR(sb.particles.angular_velocity[i][k], 0.0, 1e-300);
+    }
+  EXPECT_NEAR(a->report().pressure(), b->report().pressure(), 1e-9 * a->report().pressure());
+  EXPECT_TRUE(sa.particles.angular_velocity.empty()) << "a frictionless engine has no rotations";
+  EXPECT_LT(a->device_bytes(), b->device_bytes());
+}
+
+TEST_P(FrictionBackend, HistorySurvivesAForcedRebuild) {
+  const auto s = squeezed(300, 22);
+  auto a = gs::make_engine(s, cfg(GetParam(), 0.3, gs::ContactModel::Auto));
+  auto b = gs::make_engine(s, cfg(GetParam(), 0.3, gs::ContactModel::Auto));
+  a->advance(200);
+  b->advance(200);
+  const auto before = a->snapshot();
+  a->rebuild_neighbors();
+  const auto after = a->snapshot();
+  std::map<std::pair<int, int>, gs::Vec3d> ft;
+  for (const auto& c : before.contacts) ft[{c.i, c.j}] = c.tangential_force;
+  ASSERT_EQ(before.contacts.size(), after.contacts.size());
+  int loaded = 0;
+  for (const auto& c : after.contacts) {
+    ASSERT_TRUE(ft.count({c.i, c.j}));
+    EXPECT_EQ((ft[{c.i, c.j}]), c.tangential_force);
+    loaded += c.tangential_force[0] != 0.0;
+  }
+  EXPECT_GT(loaded, 100);
+  // and the trajectory goes on as if nothing had happened
+  a->advance(200);
+  b->advance(200);
+  const auto sa = a->state(), sb = b->state();
+  for (std::size_t i = 0; i < sa.particles.size(); ++i)
+    for (int k = 0; k < 3; ++k) ASSERT_NEAR(sa.particles.position[i][k], sb.particles.position[i][k], 1e-15);
+  EXPECT_GT(a->report().sliding_contacts, 0);
+}
+
+TEST_P(FrictionBackend, StressIncludesTangentialForces) {
+  const auto s = squeezed(300, 23);
+  auto c = cfg(GetParam(), 0.3, gs::ContactModel::Auto);
+  c.material.damping_ratio = 0.0;
+  auto e = gs::make_engine(s, c);
+  e->advance(150);
+  const auto snap = e->snapshot();
+  double ft_max = 0;
+  for (const auto& k : snap.contacts) ft_max = std::max(ft_max, std::fabs(k.tangential_force[0]));
+  ASSERT_GT(ft_max, 0.0);
+  const auto t = gs::analysis::stress_tensor(snap);
+  const auto& r = e->report().stress;
+  const double scale = std::fabs(r[0] + r[1] + r[2]) / 3;
+  const int ab[6][2] = {{0, 0}, {1, 1}, {2, 2}, {1, 2}, {0, 2}, {0, 1}};
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR(r[k], t[ab[k][0]][ab[k][1]], 1e-9 * scale) << "component " << k;
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, FrictionBackend, ::testing::ValuesIn(gs::available_backends()));
+
+}  // namespace
