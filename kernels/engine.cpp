@@ -221,12 +221,13 @@ class EngineImpl final : public Engine {
   }
 
   double spin_kick(double dt) {
-    double e = 0;
+    SumMax<1, 1> r;
     Kokkos::parallel_reduce("grainstate::integrate::spin_kick", Kokkos::RangePolicy<Space>(0, particles_.size()),
                             SpinKick<Vectors, Scalars>{particles_.omega, particles_.torque, particles_.mass,
                                                        particles_.radius, dt},
-                            Kokkos::Sum<double>(e));
-    return e;
+                            SumMaxReducer<1, 1>(r));
+    report_.max_torque = r.max[0] > 0 ? std::sqrt(r.max[0]) : 0.0;
+    return r.sum[0];
   }
 
   void compute_forces() {

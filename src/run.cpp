@@ -170,7 +170,8 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
       // Only the controlled components: an orthorhombic cell cannot relax shear stresses, which a finite
       // random packing carries at the level of its fluctuations (reported, not tested).
       for (int a = 0; a < 3; ++a) stress_ok = stress_ok && std::fabs(r.stress[a] - P) <= eq.stress_tolerance * P;
-      const bool force_ok = force_ratio <= eq.force_tolerance;
+      const double torque_ratio = r.max_torque / (sc.d_mean * sc.d_mean * sc.d_mean * P);
+      const bool force_ok = force_ratio <= eq.force_tolerance && torque_ratio <= eq.force_tolerance;
       // free-flying rattlers carry no force and do not count
       const bool kinetic_ok = r.contacts > 0 && r.loaded_kinetic_energy <= eq.kinetic_tolerance * r.elastic_energy;
       const bool done = stress_ok && force_ok && kinetic_ok;

@@ -40,7 +40,7 @@ struct NumericsParams {
 };
 
 struct EquilibriumParams {
-  double force_tolerance = 1e-4;    // max |F_i| <= tol a^2 P
+  double force_tolerance = 1e-4;    // max |F_i| <= tol a^2 P and max |torque_i| <= tol a^3 P
   double stress_tolerance = 1e-4;   // |sigma_aa - target| <= tol P (controlled components)
   double kinetic_tolerance = 1e-6;  // KE (particles in contact) <= tol * elastic energy in the contacts
   int check_interval = 100;         // steps between checks

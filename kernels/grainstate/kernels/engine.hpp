@@ -61,6 +61,7 @@ struct StepReport {
   double elastic_energy = 0;       // J, stored in contacts
   double dissipated_energy = 0;    // J, cumulative viscous dissipation since the engine started
   double max_force = 0;            // N, largest net force on a particle
+  double max_torque = 0;           // N m, largest net torque (frictional engines)
   double max_overlap_ratio = 0;    // largest h / (2 min(Ri, Rj))
   double max_contact_frequency = 0;  // 1/s, largest sqrt(K_N / m*) over contacts
   double affine_modulus = 0;       // Pa, sum K_N d^2 / (5 V): Voigt estimate of C11 (cell damping)

@@ -62,7 +62,7 @@ struct Kick {
 };
 
 // Half kick of the angular velocities (frictional engines only): omega += dt/2 torque / I, I = 0.4 m r^2;
-// reduces the rotational kinetic energy.
+// reduces the rotational kinetic energy and the largest net torque.
 template <class Vectors, class Scalars>
 struct SpinKick {
   Vectors omega;
@@ -70,11 +70,14 @@ struct SpinKick {
   Scalars mass, radius;
   double dt;
 
-  KOKKOS_INLINE_FUNCTION void operator()(int i, double& energy) const {
+  KOKKOS_INLINE_FUNCTION void operator()(int i, SumMax<1, 1>& acc) const {
     const double inertia = 0.4 * mass(i) * radius(i) * radius(i);
-    const Vec3 w = load3(omega, i) + (0.5 * dt / inertia) * load3(torque, i);
+    const Vec3 t = load3(torque, i);
+    const Vec3 w = load3(omega, i) + (0.5 * dt / inertia) * t;
     store3(omega, i, w);
-    energy += 0.5 * inertia * norm2(w);
+    acc.sum[0] += 0.5 * inertia * norm2(w);
+    const double t2 = norm2(t);
+    if (t2 > acc.max[0]) acc.max[0] = t2;
   }
 };
 
