@@ -89,6 +89,15 @@ class Reader {
     return out;
   }
 
+  // A dataset that must have `rows` rows.
+  template <class T>
+  std::vector<T> dataset_rows(const std::string& name, hsize_t cols, hsize_t rows) const {
+    hsize_t got = 0;
+    auto v = dataset<T>(name, cols, &got);
+    if (got != rows) fail("dataset '" + name + "' has the wrong length");
+    return v;
+  }
+
   std::string string_attr(const char* name, bool required = true) const {
     if (H5Aexists(file_, name) <= 0) {
       if (required) fail(std::string("missing attribute '") + name + "'");
@@ -216,16 +225,11 @@ Snapshot read_state(const std::string& path, StateFileInfo* info) {
   }
   hsize_t n = 0;
   auto id = r.dataset<std::int64_t>("particles/id", 1, &n);
-  auto pos = r.dataset<double>("particles/position", 3, &rows);
-  if (rows != n) r.fail("particles/position has the wrong length");
-  auto vel = r.dataset<double>("particles/velocity", 3, &rows);
-  if (rows != n) r.fail("particles/velocity has the wrong length");
-  auto force = r.dataset<double>("particles/force", 3, &rows);
-  if (rows != n) r.fail("particles/force has the wrong length");
-  auto rad = r.dataset<double>("particles/radius", 1, &rows);
-  if (rows != n) r.fail("particles/radius has the wrong length");
-  auto mass = r.dataset<double>("particles/mass", 1, &rows);
-  if (rows != n) r.fail("particles/mass has the wrong length");
+  auto pos = r.dataset_rows<double>("particles/position", 3, n);
+  auto vel = r.dataset_rows<double>("particles/velocity", 3, n);
+  auto force = r.dataset_rows<double>("particles/force", 3, n);
+  auto rad = r.dataset_rows<double>("particles/radius", 1, n);
+  auto mass = r.dataset_rows<double>("particles/mass", 1, n);
   auto& p = s.state.particles;
   p.resize(n);
   s.force.resize(n);
@@ -241,24 +245,18 @@ Snapshot read_state(const std::string& path, StateFileInfo* info) {
     }
   }
   if (H5Lexists(file, "particles/angular_velocity", H5P_DEFAULT) > 0) {
-    auto w = r.dataset<double>("particles/angular_velocity", 3, &rows);
-    if (rows != n) r.fail("particles/angular_velocity has the wrong length");
+    auto w = r.dataset_rows<double>("particles/angular_velocity", 3, n);
     p.angular_velocity.resize(n);
     for (hsize_t i = 0; i < n; ++i)
       for (int a = 0; a < 3; ++a) p.angular_velocity[i][a] = w[3 * i + a];
   }
   hsize_t nc = 0;
   auto pairs = r.dataset<int>("contacts/pairs", 2, &nc);
-  auto overlap = r.dataset<double>("contacts/overlap", 1, &rows);
-  if (rows != nc) r.fail("contacts/overlap has the wrong length");
-  auto fn = r.dataset<double>("contacts/normal_force", 1, &rows);
-  if (rows != nc) r.fail("contacts/normal_force has the wrong length");
-  auto branch = r.dataset<double>("contacts/branch", 3, &rows);
-  if (rows != nc) r.fail("contacts/branch has the wrong length");
-  auto ft = r.dataset<double>("contacts/tangential_force", 3, &rows);
-  if (rows != nc) r.fail("contacts/tangential_force has the wrong length");
-  auto sliding = r.dataset<int>("contacts/sliding", 1, &rows);
-  if (rows != nc) r.fail("contacts/sliding has the wrong length");
+  auto overlap = r.dataset_rows<double>("contacts/overlap", 1, nc);
+  auto fn = r.dataset_rows<double>("contacts/normal_force", 1, nc);
+  auto branch = r.dataset_rows<double>("contacts/branch", 3, nc);
+  auto ft = r.dataset_rows<double>("contacts/tangential_force", 3, nc);
+  auto sliding = r.dataset_rows<int>("contacts/sliding", 1, nc);
   s.contacts.resize(nc);
   for (hsize_t c = 0; c < nc; ++c) {
     auto& k = s.contacts[c];

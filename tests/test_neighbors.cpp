@@ -30,6 +30,18 @@ Pairs brute_force(const View& hx, const gs::Cell& cell, double range) {
   return out;
 }
 
+template <class List>
+Pairs listed_pairs(const List& list, int n, int* entries = nullptr) {
+  auto offs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.offsets);
+  auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.neighbors);
+  Pairs out;
+  int count = 0;
+  for (int i = 0; i < n; ++i)
+    for (int k = offs(i); k < offs(i + 1); ++k, ++count) out.insert({std::min(i, nb(k)), std::max(i, nb(k))});
+  if (entries) *entries = count;
+  return out;
+}
+
 template <class Space>
 class NeighborListTest : public ::testing::Test {};
 using Spaces = ::testing::Types<
@@ -89,15 +101,8 @@ TYPED_TEST(NeighborListTest, MatchesBruteForceWhileTheCellShrinks) {
       hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
     }
     // every pair within contact range must be listed (exactly once)
-    auto offs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.offsets);
-    auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.neighbors);
-    Pairs listed;
     int entries = 0;
-    for (int i = 0; i < p.size(); ++i)
-      for (int k = offs(i); k < offs(i + 1); ++k) {
-        listed.insert({std::min(i, nb(k)), std::max(i, nb(k))});
-        ++entries;
-      }
+    const Pairs listed = listed_pairs(list, p.size(), &entries);
     ASSERT_EQ(entries, static_cast<int>(listed.size())) << "duplicate entries at step " << step;
     for (const auto& pr : brute_force(hx, cell, range))
       ASSERT_TRUE(listed.count(pr)) << "pair " << pr.first << "," << pr.second << " in contact range but not listed at step "
@@ -109,15 +114,9 @@ TYPED_TEST(NeighborListTest, MatchesBruteForceWhileTheCellShrinks) {
   }
   EXPECT_GT(rebuilds_seen, 2);
   EXPECT_LT(rebuilds_seen, 60);
-  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
   list.build(p.x, cell, range, skin);
-  hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
-  auto offs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.offsets);
-  auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.neighbors);
-  Pairs listed;
-  for (int i = 0; i < p.size(); ++i)
-    for (int k = offs(i); k < offs(i + 1); ++k) listed.insert({std::min(i, nb(k)), std::max(i, nb(k))});
-  EXPECT_EQ(listed, brute_force(hx, cell, list.cutoff)) << "fresh build after the 30 % shrink";
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
+  EXPECT_EQ(listed_pairs(list, p.size()), brute_force(hx, cell, list.cutoff)) << "fresh build after the 30 % shrink";
 }
 
 TYPED_TEST(NeighborListTest, SmallBoxWithOneBinPerAxis) {
@@ -134,12 +133,7 @@ TYPED_TEST(NeighborListTest, SmallBoxWithOneBinPerAxis) {
   gs::NeighborList<Space> list;
   list.build(p.x, cell, range, 0.1 * range);
   auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
-  auto offs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.offsets);
-  auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.neighbors);
-  Pairs listed;
-  for (int i = 0; i < p.size(); ++i)
-    for (int k = offs(i); k < offs(i + 1); ++k) listed.insert({std::min(i, nb(k)), std::max(i, nb(k))});
-  EXPECT_EQ(listed, brute_force(hx, cell, list.cutoff));
+  EXPECT_EQ(listed_pairs(list, p.size()), brute_force(hx, cell, list.cutoff));
   // a cell shorter than twice the range is refused with a message
   gs::Cell tiny = cell;
   tiny.L.x = 1.5 * range;

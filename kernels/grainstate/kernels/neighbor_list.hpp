@@ -21,6 +21,20 @@ void exclusive_scan(const char* label, const IntView& in, const IntView& out, in
       });
 }
 
+// Sorts v(begin..end) ascending in place: bins and list rows hold a handful of entries.
+template <class IntView>
+KOKKOS_INLINE_FUNCTION void insertion_sort(const IntView& v, int begin, int end) {
+  for (int k = begin + 1; k < end; ++k) {
+    const int x = v(k);
+    int m = k - 1;
+    while (m >= begin && v(m) > x) {
+      v(m + 1) = v(m);
+      --m;
+    }
+    v(m + 1) = x;
+  }
+}
+
 // Visits every j > i within the cutoff of particle i, in a deterministic order; calls emit(rank, j).
 template <class Vectors, class IntView>
 struct BinVisitor {
@@ -146,19 +160,8 @@ class NeighborList {
           bin_items(bin_start(b) + slot) = i;
         });
     Kokkos::parallel_for(
-        "grainstate::neighbors::bin_sort", Range(0, nbins), KOKKOS_LAMBDA(int b) {
-          // insertion sort: bins hold a handful of particles
-          const int s = bin_start(b), e = bin_start(b + 1);
-          for (int k = s + 1; k < e; ++k) {
-            const int v = bin_items(k);
-            int m = k - 1;
-            while (m >= s && bin_items(m) > v) {
-              bin_items(m + 1) = bin_items(m);
-              --m;
-            }
-            bin_items(m + 1) = v;
-          }
-        });
+        "grainstate::neighbors::bin_sort", Range(0, nbins),
+        KOKKOS_LAMBDA(int b) { insertion_sort(bin_items, bin_start(b), bin_start(b + 1)); });
 
     const double rc2 = cutoff * cutoff;
     auto offs = offsets;
@@ -179,15 +182,7 @@ class NeighborList {
           const int base = offs(i);
           const int n_i = visit(i, [&](int r, int j) { neigh(base + r) = j; });
           // rows sorted by partner: contact history is carried over by merging old and new rows
-          for (int k = base + 1; k < base + n_i; ++k) {
-            const int v = neigh(k);
-            int m = k - 1;
-            while (m >= base && neigh(m) > v) {
-              neigh(m + 1) = neigh(m);
-              --m;
-            }
-            neigh(m + 1) = v;
-          }
+          insertion_sort(neigh, base, base + n_i);
         });
     L_build_ = cell.L;
     ++builds;
