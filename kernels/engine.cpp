@@ -252,6 +252,7 @@ class EngineImpl final : public Engine {
       report_.sliding_contacts = static_cast<int>(stats.sum[kSliding]);
       report_.mean_mobilised_friction = stats.sum[kContacts] > 0 ? stats.sum[kMobilised] / stats.sum[kContacts] : 0.0;
       report_.friction_work += stats.sum[kFrictionWork];
+      report_.collisions += static_cast<std::int64_t>(stats.sum[kNewContacts]);
     }
     Kokkos::Profiling::popRegion();
     for (int k = 0; k < 6; ++k) contact_virial_[k] = stats.sum[k];

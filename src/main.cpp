@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <Kokkos_Core.hpp>
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include <cstdlib>
 #include <filesystem>
@@ -81,9 +82,10 @@ int main(int argc, char** argv) {
       gs::StateFileInfo info;
       const auto snap = gs::read_state(state_path, &info);
       double mu = analyze_friction;
-      if (mu < 0) {
+      if (mu < 0) {  // the friction in force at the end of the run that wrote the state
         mu = 0;
-        if (!info.scene_toml.empty()) mu = gs::parse_scene(info.scene_toml, state_path + ":scene_toml").material.friction;
+        const auto params = nlohmann::json::parse(info.parameters, nullptr, false);
+        if (!params.is_discarded() && params.contains("friction")) mu = params["friction"].get<double>();
       }
       const auto m = gs::analysis::measure(snap, gs::backbone_min_contacts(mu));
       auto j = gs::measurements_json(m);

@@ -82,17 +82,31 @@ nlohmann::json measurements_json(const analysis::Measurements& m) {
 
 RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   const auto t_start = Clock::now();
-  State initial = make_granular_gas(scene.sample);
+  State initial;
+  if (scene.sample.from.empty()) {
+    initial = make_granular_gas(scene.sample);
+  } else {
+    initial = read_state(scene.sample.from).state;
+    initial.particles.angular_velocity.clear();
+  }
   const auto sc = scales_of(initial.particles);
   const auto& num = scene.numerics;
   const auto& eq = scene.equilibrium;
+  const auto n_particles = static_cast<double>(initial.particles.size());
+
+  MaterialParams mat{scene.material.young_modulus, scene.material.poisson_ratio, scene.material.damping_ratio,
+                     scene.material.friction};
+  // The frictional engine runs when any stage has friction, or shakes (it counts collisions).
+  bool frictional = mat.friction > 0;
+  for (const auto& st : scene.stages) frictional = frictional || st.type == "shake" || st.friction.value_or(0) > 0;
 
   EngineConfig ec;
-  ec.material = {scene.material.young_modulus, scene.material.poisson_ratio, scene.material.damping_ratio,
-                 scene.material.friction};
+  ec.material = mat;
+  ec.model = frictional ? ContactModel::Frictional : ContactModel::Frictionless;
   ec.skin = num.skin * 2.0 * sc.r_max;
   ec.backend = opt.backend.empty() ? num.backend : opt.backend;
   ec.cell.mass = num.cell_mass_factor * sc.m_total;
+  ec.cell.damping = num.cell_damping;
   ec.time_step = stable_time_step(scene, initial.particles, scene.stages.front().pressure, 0.0);
   auto engine = make_engine(initial, ec);
 
@@ -109,10 +123,9 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
     for (double r : initial.particles.radius) v += 4.0 / 3.0 * M_PI * r * r * r;
     return v;
   }();
-  const int min_contacts = backbone_min_contacts(scene.material.friction);
   auto write_frame = [&]() {
     const Snapshot snap = engine->snapshot();
-    const auto m = analysis::measure(snap, min_contacts);
+    const auto m = analysis::measure(snap, backbone_min_contacts(mat.friction));
     frames.push_back(write_vtk_frame(opt.out_dir, "particles", static_cast<int>(frames.size()), snap, m));
     write_pvd(opt.out_dir + "/particles.pvd", frames, false);
     write_pvd(opt.out_dir + "/contacts.pvd", frames, true);
@@ -122,100 +135,179 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   std::int64_t last_log = -1, last_vtk = 0;
   auto t_progress = Clock::now();
   std::int64_t progress_step = engine->report().step;
+  double target = scene.stages.front().pressure;
 
-  for (const auto& stage : scene.stages) {
+  // Common to every stage that integrates: blow-up guard, time step, log, VTK, progress.
+  auto after_steps = [&](const StageParams& stage, const StepReport& r, bool done) {
+    const double V = r.volume();
+    const double force_ratio = r.max_force / (sc.d_mean * sc.d_mean * target);
+    if (!r.finite)
+      throw RunError(fmt::format(
+          "stage '{}', step {}: non-finite forces or velocities (NaN/Inf). The time step ({:.3g} s) is too "
+          "large for the contact stiffness: lower numerics.time_step_factor (now {})",
+          stage.name, r.step, r.dt, num.time_step_factor));
+    if (r.max_overlap_ratio > num.max_overlap)
+      throw RunError(fmt::format(
+          "stage '{}', step {}: runaway overlap h/d = {:.3g} exceeds numerics.max_overlap = {} (P = {:.3g} Pa, "
+          "target {:.3g} Pa). The sample is being crushed faster than contacts can respond: lower "
+          "numerics.max_inertia_number or numerics.time_step_factor, or raise numerics.max_overlap for very "
+          "high pressures",
+          stage.name, r.step, r.max_overlap_ratio, num.max_overlap, r.pressure(), target));
+    if (r.kinetic_energy > target * V)
+      throw RunError(fmt::format(
+          "stage '{}', step {}: runaway kinetic energy ({:.3g} J > P V = {:.3g} J): the integration is unstable; "
+          "lower numerics.time_step_factor (now {})",
+          stage.name, r.step, r.kinetic_energy, target * V, num.time_step_factor));
+    engine->set_time_step(stable_time_step(scene, initial.particles, target, r.max_contact_frequency));
+    if (log && (last_log < 0 || r.step - last_log >= scene.output.log_interval || done)) {
+      log->row({static_cast<double>(r.step), r.time, r.dt, solid_volume / V, r.pressure(), r.stress[0], r.stress[1],
+                r.stress[2], r.stress[3], r.stress[4], r.stress[5], r.length[0], r.length[1], r.length[2],
+                r.kinetic_energy, r.elastic_energy, r.dissipated_energy, force_ratio, static_cast<double>(r.contacts),
+                r.max_overlap_ratio, static_cast<double>(r.rebuilds)});
+      last_log = r.step;
+    }
+    if (write && scene.output.vtk_interval > 0 && r.step - last_vtk >= scene.output.vtk_interval) {
+      write_frame();
+      last_vtk = r.step;
+    }
+    if (opt.progress && scene.output.progress_seconds > 0 &&
+        seconds_since(t_progress) >= scene.output.progress_seconds) {
+      const double rate = (r.step - progress_step) / seconds_since(t_progress);
+      fmt::print(stderr,
+                 "[{}] step {:>9}  t {:.4e} s  phi {:.5f}  P/P0 {:.5f}  Fmax/(a2P) {:.2e}  z {:.3f}  KE/Eel {:.1e}  "
+                 "{:.0f} steps/s\n",
+                 stage.name, r.step, r.time, solid_volume / V, r.pressure() / target, force_ratio,
+                 2.0 * r.contacts / n_particles, r.elastic_energy > 0 ? r.loaded_kinetic_energy / r.elastic_energy : 0.0,
+                 rate);
+      t_progress = Clock::now();
+      progress_step = r.step;
+    }
+    return force_ratio;
+  };
+
+  nlohmann::json stage_json = nlohmann::json::array();
+  for (std::size_t k = 0; k < scene.stages.size(); ++k) {
+    const auto& stage = scene.stages[k];
     const auto t_stage = Clock::now();
-    const double P = stage.pressure;
-    CellControl cc;
-    for (auto& ax : cc.axis) ax = {AxisControl::Mode::Stress, P};
-    cc.mass = ec.cell.mass;
-    cc.damping = num.cell_damping;
-    cc.max_strain_rate = num.max_inertia_number * std::sqrt(sc.d_mean * P / sc.m_mean);
-    engine->set_cell_control(cc);
-    engine->set_time_step(stable_time_step(scene, initial.particles, P, engine->report().max_contact_frequency));
-
+    if (stage.friction) mat.friction = *stage.friction;
+    if (stage.damping_ratio) mat.damping_ratio = *stage.damping_ratio;
+    engine->set_material(mat);
     StageResult sr;
     sr.name = stage.name;
+    nlohmann::json sj = {{"name", stage.name}, {"type", stage.type}};
     const std::int64_t first = engine->report().step;
-    while (engine->report().step - first < stage.max_steps) {
-      const std::int64_t left = stage.max_steps - (engine->report().step - first);
-      const auto& r = engine->advance(std::min<std::int64_t>(eq.check_interval, left));
-      const double V = r.volume();
-      const double phi = solid_volume / V;
-      const double force_ratio = r.max_force / (sc.d_mean * sc.d_mean * P);
 
-      // ---- blow-up detection ------------------------------------------------------------------
-      if (!r.finite)
-        throw RunError(fmt::format(
-            "stage '{}', step {}: non-finite forces or velocities (NaN/Inf). The time step ({:.3g} s) is too "
-            "large for the contact stiffness: lower numerics.time_step_factor (now {})",
-            stage.name, r.step, r.dt, num.time_step_factor));
-      if (r.max_overlap_ratio > num.max_overlap)
-        throw RunError(fmt::format(
-            "stage '{}', step {}: runaway overlap h/d = {:.3g} exceeds numerics.max_overlap = {} (P = {:.3g} Pa, "
-            "target {:.3g} Pa). The sample is being crushed faster than contacts can respond: lower "
-            "numerics.max_inertia_number or numerics.time_step_factor, or raise numerics.max_overlap for very "
-            "high pressures",
-            stage.name, r.step, r.max_overlap_ratio, num.max_overlap, r.pressure(), P));
-      if (r.kinetic_energy > P * V)
-        throw RunError(fmt::format(
-            "stage '{}', step {}: runaway kinetic energy ({:.3g} J > P V = {:.3g} J): the integration is unstable; "
-            "lower numerics.time_step_factor (now {})",
-            stage.name, r.step, r.kinetic_energy, P * V, num.time_step_factor));
-
-      engine->set_time_step(stable_time_step(scene, initial.particles, P, r.max_contact_frequency));
-
-      // ---- equilibrium (Agnolin-Roux) --------------------------------------------------------
-      bool stress_ok = true;
-      // Only the controlled components: an orthorhombic cell cannot relax shear stresses, which a finite
-      // random packing carries at the level of its fluctuations (reported, not tested).
-      for (int a = 0; a < 3; ++a) stress_ok = stress_ok && std::fabs(r.stress[a] - P) <= eq.stress_tolerance * P;
-      const double torque_ratio = r.max_torque / (sc.d_mean * sc.d_mean * sc.d_mean * P);
-      const bool force_ok = force_ratio <= eq.force_tolerance && torque_ratio <= eq.force_tolerance;
-      // free-flying rattlers carry no force and do not count
-      const bool kinetic_ok = r.contacts > 0 && r.loaded_kinetic_energy <= eq.kinetic_tolerance * r.elastic_energy;
-      const bool done = stress_ok && force_ok && kinetic_ok;
-
-      if (log && (last_log < 0 || r.step - last_log >= scene.output.log_interval || done)) {
-        log->row({static_cast<double>(r.step), r.time, r.dt, phi, r.pressure(), r.stress[0], r.stress[1],
-                  r.stress[2], r.stress[3], r.stress[4], r.stress[5], r.length[0], r.length[1], r.length[2],
-                  r.kinetic_energy, r.elastic_energy, r.dissipated_energy, force_ratio,
-                  static_cast<double>(r.contacts), r.max_overlap_ratio, static_cast<double>(r.rebuilds)});
-        last_log = r.step;
+    if (stage.type == "dilate") {
+      // scale every coordinate and the cell: all contacts open
+      State s = engine->state();
+      for (auto& x : s.particles.position)
+        for (double& v : x) v *= stage.factor;
+      for (double& L : s.cell.length) L *= stage.factor;
+      s.cell.rate = {0, 0, 0};
+      ec.material = mat;
+      engine = make_engine(s, ec);
+      sr.equilibrium = true;
+      sj["contacts_after"] = engine->report().contacts;
+    } else if (stage.type == "shake") {
+      // elastic, frictionless collisions at constant volume from random velocities
+      State s = engine->state();
+      Random rng(scene.sample.seed * 1000003ull + k);
+      Vec3d mom{0, 0, 0};
+      for (std::size_t i = 0; i < s.particles.size(); ++i)
+        for (int a = 0; a < 3; ++a) {
+          s.particles.velocity[i][a] = stage.velocity * rng.normal();
+          mom[a] += s.particles.mass[i] * s.particles.velocity[i][a];
+        }
+      for (std::size_t i = 0; i < s.particles.size(); ++i)
+        for (int a = 0; a < 3; ++a) s.particles.velocity[i][a] -= mom[a] / sc.m_total;
+      s.particles.angular_velocity.assign(s.particles.size(), {0, 0, 0});
+      s.cell.rate = {0, 0, 0};
+      EngineConfig shake = ec;
+      shake.material = mat;
+      shake.material.friction = 0;
+      shake.material.damping_ratio = 0;
+      for (auto& ax : shake.cell.axis) ax = {AxisControl::Mode::StrainRate, 0.0};
+      engine = make_engine(s, shake);
+      const std::int64_t shake_first = engine->report().step;
+      double max_overlap = 0;
+      while (engine->report().step - shake_first < stage.max_steps) {
+        const auto& r = engine->advance(eq.check_interval);
+        max_overlap = std::max(max_overlap, r.max_overlap_ratio);
+        const bool done = 2.0 * r.collisions / n_particles >= stage.collisions_per_particle;
+        after_steps(stage, r, done);
+        if (done) {
+          sr.equilibrium = true;
+          break;
+        }
       }
-      if (write && scene.output.vtk_interval > 0 && r.step - last_vtk >= scene.output.vtk_interval) {
-        write_frame();
-        last_vtk = r.step;
+      sj["collisions_per_particle"] = 2.0 * engine->report().collisions / n_particles;
+      sj["max_overlap_ratio"] = max_overlap;
+      ec.material = mat;
+      engine->set_material(mat);
+      engine->set_cell_control(ec.cell);
+      sr.steps = engine->report().step - shake_first;
+    } else {  // compress
+      target = stage.pressure;
+      CellControl cc;
+      for (auto& ax : cc.axis) ax = {AxisControl::Mode::Stress, target};
+      cc.mass = ec.cell.mass;
+      cc.damping = num.cell_damping;
+      cc.max_strain_rate = num.max_inertia_number * std::sqrt(sc.d_mean * target / sc.m_mean);
+      ec.cell = cc;
+      engine->set_cell_control(cc);
+      engine->set_time_step(stable_time_step(scene, initial.particles, target, engine->report().max_contact_frequency));
+      while (engine->report().step - first < stage.max_steps) {
+        const std::int64_t left = stage.max_steps - (engine->report().step - first);
+        const auto& r = engine->advance(std::min<std::int64_t>(eq.check_interval, left));
+        // ---- equilibrium (Agnolin-Roux) ------------------------------------------------------
+        // Only the controlled components: an orthorhombic cell cannot relax shear stresses, which a finite
+        // random packing carries at the level of its fluctuations (reported, not tested).
+        bool stress_ok = true;
+        for (int a = 0; a < 3; ++a)
+          stress_ok = stress_ok && std::fabs(r.stress[a] - target) <= eq.stress_tolerance * target;
+        const double force_ratio = r.max_force / (sc.d_mean * sc.d_mean * target);
+        const double torque_ratio = r.max_torque / (sc.d_mean * sc.d_mean * sc.d_mean * target);
+        const bool force_ok = force_ratio <= eq.force_tolerance && torque_ratio <= eq.force_tolerance;
+        // free-flying rattlers carry no force and do not count
+        const bool kinetic_ok = r.contacts > 0 && r.loaded_kinetic_energy <= eq.kinetic_tolerance * r.elastic_energy;
+        const bool done = stress_ok && force_ok && kinetic_ok;
+        after_steps(stage, r, done);
+        if (done) {
+          sr.equilibrium = true;
+          break;
+        }
       }
-      if (opt.progress && scene.output.progress_seconds > 0 && seconds_since(t_progress) >= scene.output.progress_seconds) {
-        const double rate = (r.step - progress_step) / seconds_since(t_progress);
-        fmt::print(stderr,
-                   "[{}] step {:>9}  t {:.4e} s  phi {:.5f}  P/P0 {:.5f}  Fmax/(a2P) {:.2e}  z {:.3f}  KE/Eel {:.1e}  "
-                   "{:.0f} steps/s\n",
-                   stage.name, r.step, r.time, phi, r.pressure() / P, force_ratio,
-                   2.0 * r.contacts / initial.particles.size(),
-                   r.elastic_energy > 0 ? r.loaded_kinetic_energy / r.elastic_energy : 0.0, rate);
-        t_progress = Clock::now();
-        progress_step = r.step;
-      }
-      if (done) {
-        sr.equilibrium = true;
-        break;
-      }
+      sr.steps = engine->report().step - first;
     }
-    sr.steps = engine->report().step - first;
     sr.wall_seconds = seconds_since(t_stage);
     if (opt.progress) {
-      fmt::print(stderr, "[{}] {} after {} steps ({:.1f} s)\n", stage.name,
-                 sr.equilibrium ? "equilibrium reached" : "step budget (stages.max_steps) exhausted WITHOUT equilibrium",
-                 sr.steps, sr.wall_seconds);
+      const char* what = stage.type == "dilate" ? "dilated"
+                         : sr.equilibrium       ? (stage.type == "shake" ? "collision target reached" : "equilibrium reached")
+                                                : "step budget (max_steps) exhausted WITHOUT reaching its goal";
+      fmt::print(stderr, "[{}] {} after {} steps ({:.1f} s)\n", stage.name, what, sr.steps, sr.wall_seconds);
     }
+    sj["steps"] = sr.steps;
+    sj["equilibrium"] = sr.equilibrium;
+    sj["wall_seconds"] = sr.wall_seconds;
+    if (stage.save_state || stage.type == "compress") {
+      const Snapshot snap = engine->snapshot();
+      const auto m = analysis::measure(snap, backbone_min_contacts(mat.friction));
+      for (const char* key : {"phi", "z_star", "z", "rattler_fraction", "pressure", "bulk_voigt", "bulk_reuss"})
+        sj[key] = measurements_json(m)[key];
+      if (write && stage.save_state) {
+        std::filesystem::create_directories(opt.out_dir + "/states");
+        const std::string path = opt.out_dir + "/states/" + stage.name + ".h5";
+        write_state(path, snap, {scene.source_text, sj.dump(), stage.name});
+        sj["state"] = "states/" + stage.name + ".h5";
+      }
+    }
+    stage_json.push_back(sj);
     result.stages.push_back(sr);
   }
   if (log) log->flush();
 
   result.final = engine->snapshot();
-  result.measurements = analysis::measure(result.final, min_contacts);
+  result.measurements = analysis::measure(result.final, backbone_min_contacts(mat.friction));
   result.equilibrium = result.stages.back().equilibrium;
   result.steps = engine->report().step;
   result.wall_seconds = seconds_since(t_start);
@@ -228,25 +320,22 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   j["steps"] = result.steps;
   j["time"] = r.time;
   j["wall_seconds"] = result.wall_seconds;
-  j["target_pressure"] = scene.stages.back().pressure;
-  j["kappa"] = std::pow(scene.material.young_modulus / (1 - std::pow(scene.material.poisson_ratio, 2)) /
-                            scene.stages.back().pressure,
+  j["target_pressure"] = target;
+  j["kappa"] = std::pow(scene.material.young_modulus / (1 - std::pow(scene.material.poisson_ratio, 2)) / target,
                         2.0 / 3.0);
   j["backend"] = engine->backend();
   j["concurrency"] = engine->concurrency();
   j["neighbor_rebuilds"] = r.rebuilds;
   j["neighbor_seconds"] = engine->neighbor_seconds();
   j["device_bytes"] = engine->device_bytes();
-  j["particle_steps_per_second"] = result.steps * static_cast<double>(initial.particles.size()) / result.wall_seconds;
+  j["particle_steps_per_second"] = result.steps * n_particles / result.wall_seconds;
   j["seed"] = scene.sample.seed;
   j["kinetic_energy"] = r.kinetic_energy;
-  j["frictional"] = engine->frictional();
-  j["mean_mobilised_friction"] = r.mean_mobilised_friction;
   j["elastic_energy"] = r.elastic_energy;
-  nlohmann::json st = nlohmann::json::array();
-  for (const auto& s : result.stages)
-    st.push_back({{"name", s.name}, {"steps", s.steps}, {"equilibrium", s.equilibrium}, {"wall_seconds", s.wall_seconds}});
-  j["stages"] = st;
+  j["frictional"] = engine->frictional();
+  j["friction"] = mat.friction;
+  j["mean_mobilised_friction"] = r.mean_mobilised_friction;
+  j["stages"] = stage_json;
 
   if (write) {
     write_frame();

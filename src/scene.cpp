@@ -25,7 +25,10 @@ class Table {
     if (!t_) return;
     const toml::node* n = t_->get(key);
     if (!n) return;
-    if constexpr (std::is_same_v<T, std::string>) {
+    if constexpr (std::is_same_v<T, bool>) {
+      if (!n->is_boolean()) fail(key, "must be true or false");
+      out = n->as_boolean()->get();
+    } else if constexpr (std::is_same_v<T, std::string>) {
       if (!n->is_string()) fail(key, "must be a string");
       out = n->as_string()->get();
     } else if constexpr (std::is_floating_point_v<T>) {
@@ -42,6 +45,9 @@ class Table {
       out = static_cast<T>(v);
     }
   }
+
+  void mark_used(const char* key) { used_.insert(key); }
+  bool has(const char* key) const { return t_ && t_->contains(key); }
 
   void finish() const {
     if (!t_) return;
@@ -146,6 +152,7 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
   {
     Table t(section("sample"), "sample", origin);
     auto& p = s.sample;
+    t.get("from", p.from);
     t.get("particles", p.particles);
     t.get("diameter", p.diameter);
     t.get("polydispersity", p.polydispersity);
@@ -154,7 +161,7 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
     t.get("velocity", p.velocity);
     t.get("seed", p.seed);
     t.finish();
-    require(p.particles >= 2, t, "particles", "must be at least 2");
+    require(p.particles >= 2 || !p.from.empty(), t, "particles", "must be at least 2");
     require(p.diameter > 0, t, "diameter", "must be positive (m)");
     require(p.polydispersity >= 0 && p.polydispersity < 0.5, t, "polydispersity", "must lie in [0, 0.5)");
     require(p.density > 0, t, "density", "must be positive (kg/m^3)");
@@ -229,14 +236,57 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
       StageParams st;
       t.get("type", st.type);
       t.get("name", st.name);
-      t.get("pressure", st.pressure);
+      // `pressure` may be a list: one compress stage per value (a pressure sweep), each saving its state
+      std::vector<double> sweep;
+      if (const toml::node* pn = arr->get(k)->as_table()->get("pressure"); pn && pn->is_array()) {
+        for (const auto& v : *pn->as_array()) {
+          if (!v.is_number()) t.fail("pressure", "must be a number or a list of numbers (Pa)");
+          sweep.push_back(v.is_integer() ? static_cast<double>(v.as_integer()->get()) : v.as_floating_point()->get());
+        }
+        if (sweep.empty()) t.fail("pressure", "list must not be empty");
+        t.mark_used("pressure");
+      } else {
+        t.get("pressure", st.pressure);
+      }
       t.get("max_steps", st.max_steps);
+      if (t.has("friction")) {
+        double v = 0;
+        t.get("friction", v);
+        require(v >= 0, t, "friction", "must be non-negative");
+        st.friction = v;
+      }
+      if (t.has("damping_ratio")) {
+        double v = 0;
+        t.get("damping_ratio", v);
+        require(v >= 0 && v <= 2, t, "damping_ratio", "must lie in [0, 2]");
+        st.damping_ratio = v;
+      }
+      t.get("save_state", st.save_state);
+      t.get("factor", st.factor);
+      t.get("collisions_per_particle", st.collisions_per_particle);
+      t.get("velocity", st.velocity);
       t.finish();
-      require(st.type == "compress", t, "type", "must be \"compress\" (the stage kinds built so far)");
+      require(st.type == "compress" || st.type == "dilate" || st.type == "shake", t, "type",
+              "must be \"compress\", \"dilate\" or \"shake\"");
       require(st.pressure > 0, t, "pressure", "must be positive (Pa)");
+      for (double p : sweep) require(p > 0, t, "pressure", "values must be positive (Pa)");
+      require(sweep.empty() || st.type == "compress", t, "pressure", "may be a list only for compress stages");
       require(st.max_steps >= 1, t, "max_steps", "must be at least 1");
+      require(st.factor > 1 && st.factor < 1.5, t, "factor", "must lie in (1, 1.5)");
+      require(st.collisions_per_particle > 0, t, "collisions_per_particle", "must be positive");
+      require(st.velocity > 0, t, "velocity", "must be positive (m/s)");
       if (st.name.empty()) st.name = fmt::format("{}{}", st.type, k);
-      s.stages.push_back(st);
+      if (sweep.empty()) {
+        s.stages.push_back(st);
+      } else {
+        for (double p : sweep) {
+          StageParams one = st;
+          one.pressure = p;
+          one.save_state = true;
+          one.name = fmt::format("{}_{:g}Pa", st.name, p);
+          s.stages.push_back(one);
+        }
+      }
     }
   }
   return s;

@@ -2,6 +2,7 @@
 // Scene files: TOML text -> validated, unit-checked parameters. Every key is documented in
 // docs/scene.md; unknown keys, wrong types and out-of-range values are errors that name the key.
 #include <cstdint>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -13,6 +14,7 @@ struct SceneError : std::runtime_error {
 };
 
 struct SampleParams {
+  std::string from;             // a state file to start from (the gas keys are then ignored)
   int particles = 4000;
   double diameter = 1e-3;       // m, mean diameter
   double polydispersity = 0.0;  // relative half-width of a uniform diameter distribution, [0, 0.5)
@@ -46,11 +48,18 @@ struct EquilibriumParams {
   int check_interval = 100;         // steps between checks
 };
 
+// Stages run in order on one sample. Material overrides (friction, damping_ratio) hold from their stage on.
 struct StageParams {
-  std::string type = "compress";  // compress: isotropic stress control to `pressure`
+  std::string type = "compress";  // compress | dilate | shake
   std::string name;
-  double pressure = 1e4;          // Pa
+  double pressure = 1e4;          // Pa (compress; a shake keeps the last target for its time step)
   std::int64_t max_steps = 2000000;
+  std::optional<double> friction;       // unset: unchanged
+  std::optional<double> damping_ratio;  // unset: unchanged
+  bool save_state = false;        // write DIR/states/NAME.h5 at the end of the stage
+  double factor = 1.005;          // dilate: scale all coordinates and the cell by this factor
+  double collisions_per_particle = 50;  // shake: stop after this many collisions per particle on average
+  double velocity = 0.1;          // shake: RMS random velocity per component (m/s)
 };
 
 struct OutputParams {

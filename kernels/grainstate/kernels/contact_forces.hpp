@@ -44,7 +44,7 @@ KOKKOS_INLINE_FUNCTION bool touching_pair(const Cell& cell, const Vectors& x, co
 // Reduced quantities: sums then maxima.
 enum PairSum {
   kSxx, kSyy, kSzz, kSyz, kSxz, kSxy, kElastic, kContacts, kDampingPower,
-  kSliding, kMobilised, kFrictionWork, kStiffnessVirial, kPairSums
+  kSliding, kMobilised, kFrictionWork, kStiffnessVirial, kNewContacts, kPairSums
 };
 enum PairMax { kOverlapRatio, kFrequency2, kPairMaxes };
 using PairStats = SumMax<kPairSums, kPairMaxes>;
@@ -88,6 +88,7 @@ struct PairForces {
         const Vec3 spin = ri * load3(omega, i) + rj * load3(omega, j);
         const Vec3 vc = p.vrel - cross(spin, p.normal);  // relative velocity at the contact point
         const Vec3 du = dt * (vc - dot(vc, p.normal) * p.normal);
+        if (history.overlap(k) == 0.0) acc.sum[kNewContacts] += 1.0;  // a collision begins
         const auto tr = law.friction.update(load3(history.force, k), p.normal, du, p.geometry, history.overlap(k),
                                             nf.force);
         store3(history.force, k, tr.force);

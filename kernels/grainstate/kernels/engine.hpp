@@ -57,6 +57,7 @@ struct StepReport {
   double rotational_energy = 0;    // J (frictional engines)
   double friction_work = 0;        // J, cumulative sliding dissipation (frictional engines)
   int sliding_contacts = 0;        // contacts at the Coulomb limit
+  std::int64_t collisions = 0;     // contacts begun since the engine started (frictional engines)
   double mean_mobilised_friction = 0;  // <|F_T| / (mu F_N)> over contacts
   double elastic_energy = 0;       // J, stored in contacts
   double dissipated_energy = 0;    // J, cumulative viscous dissipation since the engine started
