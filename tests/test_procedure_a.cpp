@@ -64,3 +64,43 @@ TEST(ProcedureA, DirectCompressionTo100MPaIsStable) {
   std::printf("[ info ] 100 MPa: phi %.4f z* %.3f h/a max %.3g, %lld steps\n", r.measurements.solid_fraction,
               r.measurements.backbone.z_star, r.measurements.max_overlap_ratio, static_cast<long long>(r.steps));
 }
+
+// Procedure C on a small sample: A, dilation (every contact opens), elastic frictionless shaking to 50
+// collisions per bead with hard-sphere-small overlaps, then compression with mu = 0.3: far fewer contacts
+// than A at about the same density (the letter's central finding).
+TEST(ProcedureC, VibratedSampleKeepsDensityLosesContacts) {
+  auto scene = gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_C.toml",
+                              {"sample.particles=250", "sample.seed=2"});
+  gs::RunOptions opt;
+  opt.progress = false;
+  const auto r = gs::run_scene(scene, opt);
+  ASSERT_EQ(r.stages.size(), 4u);
+  for (const auto& s : r.stages) EXPECT_TRUE(s.equilibrium) << s.name;
+  const auto& st = r.summary["stages"];
+  EXPECT_EQ(st[1]["contacts_after"].get<int>(), 0);
+  EXPECT_GE(st[2]["collisions_per_particle"].get<double>(), 50.0);
+  EXPECT_LT(st[2]["max_overlap_ratio"].get<double>(), 5e-3);
+  const double zA = st[0]["z_star"], phiA = st[0]["phi"];
+  const double zC = r.measurements.backbone.z_star, phiC = r.measurements.solid_fraction;
+  EXPECT_GT(zA, 5.9);
+  EXPECT_LT(zC, 5.2);
+  EXPECT_NEAR(phiC, phiA, 0.01);
+  EXPECT_GT(r.measurements.backbone.rattler_fraction, 0.04);
+  EXPECT_TRUE(r.summary["frictional"].get<bool>());
+  std::printf("[ info ] A: phi %.4f z* %.3f -> C: phi %.4f z* %.3f x0 %.3f\n", phiA, zA, phiC, zC,
+              r.measurements.backbone.rattler_fraction);
+}
+
+// Procedure D: a cold gas compressed with mu = 0.3 is loose and poorly coordinated.
+TEST(ProcedureD, FrictionalCompressionIsLooseAndPoorlyCoordinated) {
+  auto scene = gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_D.toml",
+                              {"sample.particles=250", "sample.seed=2"});
+  gs::RunOptions opt;
+  opt.progress = false;
+  const auto r = gs::run_scene(scene, opt);
+  EXPECT_TRUE(r.equilibrium);
+  EXPECT_LT(r.measurements.solid_fraction, 0.62);
+  EXPECT_GT(r.measurements.solid_fraction, 0.55);
+  EXPECT_LT(r.measurements.backbone.z_star, 5.2);
+  EXPECT_GT(r.measurements.backbone.z_star, 4.0);
+}

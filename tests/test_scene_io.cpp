@@ -184,3 +184,31 @@ TEST_F(Cli, UnknownBackend) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Scene, PressureListExpandsIntoASweep) {
+  auto s = gs::parse_scene(R"(
+[[stages]]
+name = "sweep"
+friction = 0.3
+pressure = [1e4, 1e6, 1e8]
+)",
+                           "sweep.toml");
+  ASSERT_EQ(s.stages.size(), 3u);
+  EXPECT_EQ(s.stages[1].name, "sweep_1e+06Pa");
+  EXPECT_DOUBLE_EQ(s.stages[2].pressure, 1e8);
+  EXPECT_TRUE(s.stages[0].save_state);
+  EXPECT_DOUBLE_EQ(s.stages[0].friction.value(), 0.3);
+  EXPECT_FALSE(s.stages[0].damping_ratio.has_value());
+}
+
+TEST(Scene, StageKeysAreValidated) {
+  EXPECT_NE(error_of("[[stages]]\ntype = \"melt\"\n").find("stages.0.type"), std::string::npos);
+  EXPECT_NE(error_of("[[stages]]\nfriction = -1\n").find("stages.0.friction"), std::string::npos);
+  EXPECT_NE(error_of("[[stages]]\ntype = \"dilate\"\nfactor = 0.9\n").find("stages.0.factor"), std::string::npos);
+  EXPECT_NE(error_of("[[stages]]\npressure = [1e4, -2]\n").find("stages.0.pressure"), std::string::npos);
+  EXPECT_NE(error_of("[[stages]]\ntype = \"shake\"\npressure = [1e4]\n").find("stages.0.pressure"), std::string::npos);
+}
+
+}  // namespace
