@@ -69,6 +69,119 @@ class EngineImpl final : public Engine {
     kick(0.0);
   }
 
+  // Restart: every View as it was, no force evaluation (forces, torques and reductions are restored).
+  EngineImpl(const EngineCheckpoint& ck, const EngineConfig& c, const std::string& name)
+      : name_(name), config_(c), law_(make_law<Law>(c.material)) {
+    if (kFriction != !ck.torque.empty())
+      throw std::runtime_error("checkpoint and engine disagree on the contact model (frictional or not)");
+    particles_.upload(ck.state.particles, kFriction);
+    cell_.L = to_vec3(ck.state.cell.length);
+    cell_.rate = to_vec3(ck.state.cell.rate);
+    contact_range_ = ck.contact_range;
+    scatter_ = ScatterForces(particles_.f);
+    if constexpr (kFriction) torque_scatter_ = ScatterForces(particles_.torque);
+    upload_vectors(particles_.f, ck.force);
+    if constexpr (kFriction) upload_vectors(particles_.torque, ck.torque);
+    neighbors_.restore(ck.offsets, ck.neighbors, ck.reduced_at_build, to_vec3(ck.length_at_build), ck.builds,
+                       ck.cutoff, ck.skin);
+    if constexpr (kFriction) {
+      const std::size_t slots = ck.neighbors.size();
+      if (ck.history_force.size() != slots || ck.history_overlap.size() != slots)
+        throw std::runtime_error("checkpoint history does not match its neighbour list");
+      history_.force = Kokkos::View<double* [3], memory_space>("gs::history::force", slots);
+      history_.overlap = Kokkos::View<double*, memory_space>("gs::history::overlap", slots);
+      upload_vectors(history_.force, ck.history_force);
+      auto ho = Kokkos::create_mirror_view(history_.overlap);
+      for (std::size_t k = 0; k < slots; ++k) ho(k) = ck.history_overlap[k];
+      Kokkos::deep_copy(history_.overlap, ho);
+    }
+    std::vector<double> sc = ck.scalars;
+    if (sc.size() != scalar_fields(nullptr))
+      throw std::runtime_error("checkpoint scalars have the wrong length (written by another version?)");
+    scalar_fields(&sc);
+  }
+
+  // The step report and the contact virial as one list of doubles: out == nullptr counts them; a list of the
+  // right length is read into the fields when `restore`, else the fields are appended to it.
+  std::size_t scalar_fields(std::vector<double>* io, bool restore = true) {
+    std::vector<double*> f = {&report_.time, &report_.dt, &report_.kinetic_energy, &report_.loaded_kinetic_energy,
+                              &report_.rotational_energy, &report_.elastic_energy, &report_.dissipated_energy,
+                              &report_.friction_work, &report_.max_force, &report_.max_torque,
+                              &report_.max_overlap_ratio, &report_.max_contact_frequency, &report_.affine_modulus,
+                              &report_.mean_mobilised_friction};
+    for (auto& v : report_.stress) f.push_back(&v);
+    for (auto& v : contact_virial_) f.push_back(&v);
+    const std::size_t n_ints = 5;
+    if (!io) return f.size() + n_ints;
+    if (restore) {
+      for (std::size_t k = 0; k < f.size(); ++k) *f[k] = (*io)[k];
+      report_.step = static_cast<std::int64_t>((*io)[f.size()]);
+      report_.contacts = static_cast<int>((*io)[f.size() + 1]);
+      report_.rebuilds = static_cast<int>((*io)[f.size() + 2]);
+      report_.sliding_contacts = static_cast<int>((*io)[f.size() + 3]);
+      report_.collisions = static_cast<std::int64_t>((*io)[f.size() + 4]);
+      for (int a = 0; a < 3; ++a) {
+        report_.length[a] = cell_.L[a];
+        report_.rate[a] = cell_.rate[a];
+      }
+      report_.finite = true;
+    } else {
+      for (double* v : f) io->push_back(*v);
+      for (double v : {static_cast<double>(report_.step), static_cast<double>(report_.contacts),
+                       static_cast<double>(report_.rebuilds), static_cast<double>(report_.sliding_contacts),
+                       static_cast<double>(report_.collisions)})
+        io->push_back(v);
+    }
+    return f.size() + n_ints;
+  }
+
+  EngineCheckpoint checkpoint() const override {
+    EngineCheckpoint ck;
+    particles_.download(ck.state.particles);  // unwrapped, as on the device
+    for (int a = 0; a < 3; ++a) {
+      ck.state.cell.length[a] = cell_.L[a];
+      ck.state.cell.rate[a] = cell_.rate[a];
+      ck.length_at_build[a] = neighbors_.lengths_at_build()[a];
+    }
+    ck.state.time = report_.time;
+    ck.state.step = report_.step;
+    ck.force = download_vectors(particles_.f, particles_.size());
+    if constexpr (kFriction) ck.torque = download_vectors(particles_.torque, particles_.size());
+    auto ho = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), neighbors_.offsets);
+    ck.offsets.assign(ho.data(), ho.data() + ho.extent(0));
+    const int total = ck.offsets.empty() ? 0 : ck.offsets.back();
+    auto hn = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), neighbors_.neighbors);
+    ck.neighbors.assign(hn.data(), hn.data() + total);
+    ck.reduced_at_build = download_vectors(neighbors_.reduced_at_build(), particles_.size());
+    ck.builds = neighbors_.builds;
+    ck.cutoff = neighbors_.cutoff;
+    ck.skin = neighbors_.skin;
+    ck.contact_range = contact_range_;
+    if constexpr (kFriction) {
+      ck.history_force = download_vectors(history_.force, total);
+      auto hh = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), history_.overlap);
+      ck.history_overlap.assign(hh.data(), hh.data() + total);
+    }
+    const_cast<EngineImpl*>(this)->scalar_fields(&ck.scalars, false);
+    return ck;
+  }
+
+  template <class V>
+  static std::vector<Vec3d> download_vectors(const V& v, int n) {
+    auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v);
+    std::vector<Vec3d> out(n);
+    for (int i = 0; i < n; ++i)
+      for (int a = 0; a < 3; ++a) out[i][a] = h(i, a);
+    return out;
+  }
+  template <class V>
+  static void upload_vectors(const V& v, const std::vector<Vec3d>& in) {
+    auto h = Kokkos::create_mirror_view(v);
+    for (std::size_t i = 0; i < in.size() && i < v.extent(0); ++i)
+      for (int a = 0; a < 3; ++a) h(i, a) = in[i][a];
+    Kokkos::deep_copy(v, h);
+  }
+
   std::string backend() const override { return name_; }
   bool frictional() const override { return kFriction; }
   int concurrency() const override { return Space().concurrency(); }
@@ -358,8 +471,8 @@ class EngineImpl final : public Engine {
   StepReport report_;
 };
 
-template <class Space>
-std::unique_ptr<Engine> make_for_space(const State& s, const EngineConfig& c, const std::string& name) {
+template <class Space, class Source>
+std::unique_ptr<Engine> make_for_space(const Source& s, const EngineConfig& c, const std::string& name) {
   const bool frictional = c.model == ContactModel::Frictional ||
                           (c.model == ContactModel::Auto && c.material.friction > 0.0);
   if (!frictional && c.material.friction > 0.0)
@@ -384,26 +497,40 @@ std::vector<std::string> available_backends() {
   return b;
 }
 
-std::unique_ptr<Engine> make_engine(const State& s, const EngineConfig& c) {
-  if (s.particles.size() == 0) throw std::runtime_error("the sample has no particles");
+namespace detail {
+template <class Source>
+std::unique_ptr<Engine> make_engine_from(const Source& s, const EngineConfig& c) {
   if (!(c.time_step > 0)) throw std::runtime_error("time step must be positive");
   std::string b = c.backend;
-  if (b == "default") {
-    b = available_backends().back();
-  }
+  if (b == "default") b = available_backends().back();
 #ifdef KOKKOS_ENABLE_SERIAL
-  if (b == "serial") return detail::make_for_space<Kokkos::Serial>(s, c, b);
+  if (b == "serial") return make_for_space<Kokkos::Serial>(s, c, b);
 #endif
 #ifdef KOKKOS_ENABLE_OPENMP
-  if (b == "openmp") return detail::make_for_space<Kokkos::OpenMP>(s, c, b);
+  if (b == "openmp") return make_for_space<Kokkos::OpenMP>(s, c, b);
 #endif
 #ifdef KOKKOS_ENABLE_CUDA
-  if (b == "cuda") return detail::make_for_space<Kokkos::Cuda>(s, c, b);
+  if (b == "cuda") return make_for_space<Kokkos::Cuda>(s, c, b);
 #endif
   std::string list;
   for (const auto& n : available_backends()) list += " " + n;
   throw std::runtime_error("backend '" + c.backend + "' is not available in this Kokkos build (available:" + list +
                            ")");
+}
+}  // namespace detail
+
+std::unique_ptr<Engine> make_engine(const State& s, const EngineConfig& c) {
+  if (s.particles.size() == 0) throw std::runtime_error("the sample has no particles");
+  return detail::make_engine_from(s, c);
+}
+
+std::unique_ptr<Engine> make_engine(const EngineCheckpoint& ck, const EngineConfig& c) {
+  if (ck.state.particles.size() == 0) throw std::runtime_error("the checkpoint has no particles");
+  EngineConfig cc = c;
+  cc.model = ck.torque.empty() ? ContactModel::Frictionless : ContactModel::Frictional;
+  if (cc.model == ContactModel::Frictionless && cc.material.friction > 0)
+    throw std::runtime_error("the checkpoint was written by a frictionless engine; it cannot continue with friction");
+  return detail::make_engine_from(ck, cc);
 }
 
 }  // namespace gs

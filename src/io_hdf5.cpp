@@ -135,12 +135,9 @@ class Reader {
 
 }  // namespace
 
-void write_state(const std::string& path, const Snapshot& s, const StateFileInfo& info) {
-  quiet_hdf5();
-  const std::string tmp = path + ".tmp";
+namespace {
+void write_state_groups(hid_t file, const Snapshot& s, const StateFileInfo& info) {
   {
-    Handle file{H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose};
-    if (file < 0) throw IoError(fmt::format("cannot create '{}'", tmp));
     write_string_attr(file, "format", kFormat);
     write_scalar_attr<int>(file, "version", kVersion);
     write_scalar_attr<double>(file, "time", s.state.time);
@@ -189,9 +186,118 @@ void write_state(const std::string& path, const Snapshot& s, const StateFileInfo
     write_dataset(con, "branch", branch.data(), nc, 3);
     write_dataset(con, "tangential_force", ft.data(), nc, 3);
     write_dataset(con, "sliding", sliding.data(), nc, 1);
+  }
+}
+
+// Creates `path`.tmp, lets `fill` write into it, flushes and renames it into place.
+template <class Fill>
+void write_atomically(const std::string& path, Fill&& fill) {
+  quiet_hdf5();
+  const std::string tmp = path + ".tmp";
+  {
+    Handle file{H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose};
+    if (file < 0) throw IoError(fmt::format("cannot create '{}'", tmp));
+    fill(static_cast<hid_t>(file));
     check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + tmp);
   }
   std::filesystem::rename(tmp, path);
+}
+
+std::vector<double> flat(const std::vector<Vec3d>& v) {
+  std::vector<double> out;
+  out.reserve(3 * v.size());
+  for (const auto& x : v) out.insert(out.end(), x.begin(), x.end());
+  return out;
+}
+std::vector<Vec3d> unflat(const std::vector<double>& v) {
+  std::vector<Vec3d> out(v.size() / 3);
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = {v[3 * i], v[3 * i + 1], v[3 * i + 2]};
+  return out;
+}
+}  // namespace
+
+void write_state(const std::string& path, const Snapshot& s, const StateFileInfo& info) {
+  write_atomically(path, [&](hid_t file) { write_state_groups(file, s, info); });
+}
+
+void write_checkpoint(const std::string& path, const EngineCheckpoint& ck, const Snapshot& view,
+                      const StateFileInfo& info, const RunPosition& pos) {
+  write_atomically(path, [&](hid_t file) {
+    write_state_groups(file, view, info);
+    write_scalar_attr<int>(file, "run_stage", pos.stage);
+    write_scalar_attr<std::int64_t>(file, "run_stage_first_step", pos.stage_first_step);
+    write_string_attr(file, "run_progress", pos.progress);
+    Handle g{H5Gcreate2(file, "checkpoint", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose};
+    const auto& p = ck.state.particles;
+    const hsize_t n = p.size();
+    write_dataset(g, "position", flat(p.position).data(), n, 3);
+    write_dataset(g, "velocity", flat(p.velocity).data(), n, 3);
+    if (p.angular_velocity.size() == n) write_dataset(g, "angular_velocity", flat(p.angular_velocity).data(), n, 3);
+    write_dataset(g, "cell_length", ck.state.cell.length.data(), 3, 1);
+    write_dataset(g, "cell_rate", ck.state.cell.rate.data(), 3, 1);
+    write_dataset(g, "force", flat(ck.force).data(), n, 3);
+    if (!ck.torque.empty()) write_dataset(g, "torque", flat(ck.torque).data(), n, 3);
+    write_dataset(g, "offsets", ck.offsets.data(), ck.offsets.size(), 1);
+    write_dataset(g, "neighbors", ck.neighbors.data(), ck.neighbors.size(), 1);
+    write_dataset(g, "reduced_at_build", flat(ck.reduced_at_build).data(), ck.reduced_at_build.size(), 3);
+    write_dataset(g, "length_at_build", ck.length_at_build.data(), 3, 1);
+    const double nl[4] = {static_cast<double>(ck.builds), ck.cutoff, ck.skin, ck.contact_range};
+    write_dataset(g, "neighbor_scalars", nl, 4, 1);
+    if (!ck.torque.empty()) {
+      write_dataset(g, "history_force", flat(ck.history_force).data(), ck.history_force.size(), 3);
+      write_dataset(g, "history_overlap", ck.history_overlap.data(), ck.history_overlap.size(), 1);
+    }
+    write_dataset(g, "scalars", ck.scalars.data(), ck.scalars.size(), 1);
+  });
+}
+
+EngineCheckpoint read_checkpoint(const std::string& path, RunPosition* pos, StateFileInfo* info) {
+  const Snapshot snap = read_state(path, info);  // validates the file and the state part
+  Handle file{H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose};
+  Reader r(file, path);
+  if (H5Lexists(file, "checkpoint", H5P_DEFAULT) <= 0) r.fail("a state file, not a checkpoint (no /checkpoint)");
+  EngineCheckpoint ck;
+  ck.state = snap.state;
+  const hsize_t n = snap.state.particles.size();
+  auto& p = ck.state.particles;
+  p.position = unflat(r.dataset_rows<double>("checkpoint/position", 3, n));
+  p.velocity = unflat(r.dataset_rows<double>("checkpoint/velocity", 3, n));
+  const bool friction = H5Lexists(file, "checkpoint/torque", H5P_DEFAULT) > 0;
+  if (friction) {
+    p.angular_velocity = unflat(r.dataset_rows<double>("checkpoint/angular_velocity", 3, n));
+    ck.torque = unflat(r.dataset_rows<double>("checkpoint/torque", 3, n));
+  }
+  auto L = r.dataset_rows<double>("checkpoint/cell_length", 1, 3);
+  auto rate = r.dataset_rows<double>("checkpoint/cell_rate", 1, 3);
+  for (int a = 0; a < 3; ++a) {
+    ck.state.cell.length[a] = L[a];
+    ck.state.cell.rate[a] = rate[a];
+  }
+  ck.force = unflat(r.dataset_rows<double>("checkpoint/force", 3, n));
+  ck.offsets = r.dataset_rows<int>("checkpoint/offsets", 1, n + 1);
+  hsize_t slots = 0;
+  ck.neighbors = r.dataset<int>("checkpoint/neighbors", 1, &slots);
+  if (ck.offsets.back() != static_cast<int>(slots)) r.fail("checkpoint neighbour list is inconsistent");
+  ck.reduced_at_build = unflat(r.dataset_rows<double>("checkpoint/reduced_at_build", 3, n));
+  auto lb = r.dataset_rows<double>("checkpoint/length_at_build", 1, 3);
+  for (int a = 0; a < 3; ++a) ck.length_at_build[a] = lb[a];
+  auto nl = r.dataset_rows<double>("checkpoint/neighbor_scalars", 1, 4);
+  ck.builds = static_cast<int>(nl[0]);
+  ck.cutoff = nl[1];
+  ck.skin = nl[2];
+  ck.contact_range = nl[3];
+  if (friction) {
+    ck.history_force = unflat(r.dataset_rows<double>("checkpoint/history_force", 3, slots));
+    ck.history_overlap = r.dataset_rows<double>("checkpoint/history_overlap", 1, slots);
+  }
+  hsize_t ns = 0;
+  ck.scalars = r.dataset<double>("checkpoint/scalars", 1, &ns);
+  if (pos) {
+    pos->stage = r.scalar_attr<int>("run_stage");
+    pos->stage_first_step = r.scalar_attr<std::int64_t>("run_stage_first_step");
+    pos->progress = r.string_attr("run_progress", false);
+  }
+  return ck;
 }
 
 Snapshot read_state(const std::string& path, StateFileInfo* info) {

@@ -19,9 +19,11 @@ void write_text_file(const std::string& path, const std::string& text) {
   std::filesystem::rename(tmp, path);
 }
 
-CsvLog::CsvLog(const std::string& path, const std::vector<std::string>& columns) {
-  f_ = std::fopen(path.c_str(), "w");
+CsvLog::CsvLog(const std::string& path, const std::vector<std::string>& columns, bool append) {
+  const bool header = !append || !std::filesystem::exists(path);
+  f_ = std::fopen(path.c_str(), append ? "a" : "w");
   if (!f_) throw IoError(fmt::format("cannot write '{}'", path));
+  if (!header) return;
   for (std::size_t k = 0; k < columns.size(); ++k) std::fprintf(f_, "%s%s", k ? "," : "", columns[k].c_str());
   std::fprintf(f_, "\n");
 }

@@ -1,5 +1,5 @@
 // grainstate command line:
-//   grainstate run SCENE --out DIR [--set KEY=VALUE]... [--backend B] [--threads N] [--quiet]
+//   grainstate run SCENE --out DIR [--set KEY=VALUE]... [--backend B] [--threads N] [--resume CKPT] [--quiet]
 //   grainstate analyze STATE.h5
 //   grainstate backends
 // Exit codes: 0 success, 1 bad input (scene, options, files), 2 the run failed (blow-up), 3 internal error.
@@ -49,6 +49,10 @@ int main(int argc, char** argv) {
   run->add_option("--backend", backend, "serial | openmp | cuda | default (overrides numerics.backend)");
   run->add_flag("--quiet,-q", quiet, "no progress lines");
   run->add_option("--threads", threads, "host threads for the OpenMP backend");
+  std::string resume;
+  run->add_option("--resume", resume,
+                  "continue an interrupted run of the same scene from its checkpoint (DIR/checkpoint.h5), bit for bit "
+                  "on the same backend and thread count");
 
   auto* analyze = app.add_subcommand("analyze", "print the measurements of a state file as JSON");
   std::string state_path;
@@ -103,12 +107,13 @@ int main(int argc, char** argv) {
       opt.out_dir = out_dir;
       opt.progress = !quiet;
       opt.backend = backend;
+      opt.resume = resume;
       const auto res = gs::run_scene(scene, opt);
       fmt::print("{}: phi {:.4f}  z* {:.3f}  x0 {:.2f} %  P {:.4g} Pa  equilibrium {}  steps {}  {:.1f} s\n",
                  scene.name, res.measurements.solid_fraction, res.measurements.backbone.z_star,
                  100 * res.measurements.backbone.rattler_fraction, res.measurements.pressure,
                  res.equilibrium ? "yes" : "NO", res.steps, res.wall_seconds);
-      fmt::print("wrote {}/state.h5, summary.json, log.csv, particles.pvd, contacts.pvd\n", out_dir);
+      fmt::print("wrote {}/state.h5, checkpoint.h5, summary.json, log.csv, particles.pvd, contacts.pvd\n", out_dir);
       return 0;
     }
   } catch (const gs::SceneError& e) {

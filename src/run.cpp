@@ -83,7 +83,16 @@ nlohmann::json measurements_json(const analysis::Measurements& m) {
 RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   const auto t_start = Clock::now();
   State initial;
-  if (scene.sample.from.empty()) {
+  EngineCheckpoint resume_ck;
+  RunPosition resume_pos;
+  const bool resuming = !opt.resume.empty();
+  if (resuming) {
+    resume_ck = read_checkpoint(opt.resume, &resume_pos);
+    if (resume_pos.stage < 0 || resume_pos.stage >= static_cast<int>(scene.stages.size()))
+      throw IoError(fmt::format("checkpoint '{}' stands at stage {}, which this scene does not have", opt.resume,
+                                resume_pos.stage));
+    initial = resume_ck.state;
+  } else if (scene.sample.from.empty()) {
     initial = make_granular_gas(scene.sample);
   } else {
     initial = read_state(scene.sample.from).state;
@@ -108,7 +117,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   ec.cell.mass = num.cell_mass_factor * sc.m_total;
   ec.cell.damping = num.cell_damping;
   ec.time_step = stable_time_step(scene, initial.particles, scene.stages.front().pressure, 0.0);
-  auto engine = make_engine(initial, ec);
+  auto engine = resuming ? make_engine(resume_ck, ec) : make_engine(initial, ec);
 
   // Output folder only once the input has been validated and the sample built.
   const bool write = !opt.out_dir.empty();
@@ -116,7 +125,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   std::vector<VtkFrame> frames;
   if (write) {
     std::filesystem::create_directories(opt.out_dir);
-    log = std::make_unique<CsvLog>(opt.out_dir + "/log.csv", kLogColumns);
+    log = std::make_unique<CsvLog>(opt.out_dir + "/log.csv", kLogColumns, resuming);
   }
   const double solid_volume = [&] {
     double v = 0;
@@ -132,13 +141,30 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   };
 
   RunResult result;
-  std::int64_t last_log = -1, last_vtk = 0;
+  std::int64_t last_log = -1, last_vtk = 0, last_checkpoint = engine->report().step;
+  if (resuming && !resume_pos.progress.empty()) {
+    const auto pj = nlohmann::json::parse(resume_pos.progress);
+    last_log = pj.at("last_log");
+    last_vtk = pj.at("last_vtk");
+    for (const auto& f : pj.at("frames")) frames.push_back({f.at(0), f.at(1), f.at(2)});
+  }
+  // A checkpoint: the engine, plus where the loop stands (stage, its first step, output bookkeeping).
+  auto write_checkpoint_now = [&](std::size_t stage, std::int64_t stage_first) {
+    if (!write) return;
+    nlohmann::json pj = {{"last_log", last_log}, {"last_vtk", last_vtk}, {"frames", nlohmann::json::array()}};
+    for (const auto& f : frames) pj["frames"].push_back({f.particles, f.contacts, f.time});
+    write_checkpoint(opt.out_dir + "/checkpoint.h5", engine->checkpoint(), engine->snapshot(),
+                     {scene.source_text, "{}", scene.stages[stage].name},
+                     {static_cast<int>(stage), stage_first, pj.dump()});
+    last_checkpoint = engine->report().step;
+  };
   auto t_progress = Clock::now();
   std::int64_t progress_step = engine->report().step;
   double target = scene.stages.front().pressure;
 
   // Common to every stage that integrates: blow-up guard, time step, log, VTK, progress.
-  auto after_steps = [&](const StageParams& stage, const StepReport& r, bool done) {
+  auto after_steps = [&](const StageParams& stage, const StepReport& r, bool done, std::size_t k,
+                         std::int64_t stage_first) {
     const double V = r.volume();
     const double force_ratio = r.max_force / (sc.d_mean * sc.d_mean * target);
     if (!r.finite)
@@ -182,22 +208,47 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
       t_progress = Clock::now();
       progress_step = r.step;
     }
+    if (scene.output.checkpoint_interval > 0 && r.step - last_checkpoint >= scene.output.checkpoint_interval)
+      write_checkpoint_now(k, stage_first);
     return force_ratio;
   };
 
   nlohmann::json stage_json = nlohmann::json::array();
+  auto compress_control = [&](double P) {
+    CellControl cc;
+    for (auto& ax : cc.axis) ax = {AxisControl::Mode::Stress, P};
+    cc.mass = ec.cell.mass;
+    cc.damping = num.cell_damping;
+    cc.max_strain_rate = num.max_inertia_number * std::sqrt(sc.d_mean * P / sc.m_mean);
+    return cc;
+  };
+  std::size_t last_stage = 0;
+  std::int64_t last_stage_first = engine->report().step;
+  const std::size_t k0 = resuming ? static_cast<std::size_t>(resume_pos.stage) : 0;
   for (std::size_t k = 0; k < scene.stages.size(); ++k) {
     const auto& stage = scene.stages[k];
     const auto t_stage = Clock::now();
     if (stage.friction) mat.friction = *stage.friction;
     if (stage.damping_ratio) mat.damping_ratio = *stage.damping_ratio;
+    if (k < k0) {  // done before the checkpoint: replay only what later stages inherit
+      if (stage.type == "compress") {
+        target = stage.pressure;
+        ec.cell = compress_control(target);
+      }
+      continue;
+    }
+    const bool resumed_here = resuming && k == k0;
     engine->set_material(mat);
     StageResult sr;
     sr.name = stage.name;
     nlohmann::json sj = {{"name", stage.name}, {"type", stage.type}};
-    const std::int64_t first = engine->report().step;
+    const std::int64_t first = resumed_here ? resume_pos.stage_first_step : engine->report().step;
+    last_stage = k;
+    last_stage_first = first;
 
-    if (stage.type == "dilate") {
+    if (stage.type == "dilate" && resumed_here) {
+      sr.equilibrium = true;
+    } else if (stage.type == "dilate") {
       // scale every coordinate and the cell: all contacts open
       State s = engine->state();
       for (auto& x : s.particles.position)
@@ -210,6 +261,15 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
       sj["contacts_after"] = engine->report().contacts;
     } else if (stage.type == "shake") {
       // elastic, frictionless collisions at constant volume from random velocities
+      EngineConfig shake = ec;
+      shake.material = mat;
+      shake.material.friction = 0;
+      shake.material.damping_ratio = 0;
+      for (auto& ax : shake.cell.axis) ax = {AxisControl::Mode::StrainRate, 0.0};
+      if (resumed_here) {
+        engine->set_material(shake.material);
+        engine->set_cell_control(shake.cell);
+      } else {
       State s = engine->state();
       Random rng(scene.sample.seed * 1000003ull + k);
       Vec3d mom{0, 0, 0};
@@ -222,19 +282,16 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
         for (int a = 0; a < 3; ++a) s.particles.velocity[i][a] -= mom[a] / sc.m_total;
       s.particles.angular_velocity.assign(s.particles.size(), {0, 0, 0});
       s.cell.rate = {0, 0, 0};
-      EngineConfig shake = ec;
-      shake.material = mat;
-      shake.material.friction = 0;
-      shake.material.damping_ratio = 0;
-      for (auto& ax : shake.cell.axis) ax = {AxisControl::Mode::StrainRate, 0.0};
       engine = make_engine(s, shake);
-      const std::int64_t shake_first = engine->report().step;
+      }
+      const std::int64_t shake_first = resumed_here ? first : engine->report().step;
+      last_stage_first = shake_first;
       double max_overlap = 0;
       while (engine->report().step - shake_first < stage.max_steps) {
         const auto& r = engine->advance(eq.check_interval);
         max_overlap = std::max(max_overlap, r.max_overlap_ratio);
         const bool done = 2.0 * r.collisions / n_particles >= stage.collisions_per_particle;
-        after_steps(stage, r, done);
+        after_steps(stage, r, done, k, shake_first);
         if (done) {
           sr.equilibrium = true;
           break;
@@ -248,14 +305,10 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
       sr.steps = engine->report().step - shake_first;
     } else {  // compress
       target = stage.pressure;
-      CellControl cc;
-      for (auto& ax : cc.axis) ax = {AxisControl::Mode::Stress, target};
-      cc.mass = ec.cell.mass;
-      cc.damping = num.cell_damping;
-      cc.max_strain_rate = num.max_inertia_number * std::sqrt(sc.d_mean * target / sc.m_mean);
-      ec.cell = cc;
-      engine->set_cell_control(cc);
-      engine->set_time_step(stable_time_step(scene, initial.particles, target, engine->report().max_contact_frequency));
+      ec.cell = compress_control(target);
+      engine->set_cell_control(ec.cell);
+      if (!resumed_here)
+        engine->set_time_step(stable_time_step(scene, initial.particles, target, engine->report().max_contact_frequency));
       while (engine->report().step - first < stage.max_steps) {
         const std::int64_t left = stage.max_steps - (engine->report().step - first);
         const auto& r = engine->advance(std::min<std::int64_t>(eq.check_interval, left));
@@ -271,7 +324,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
         // free-flying rattlers carry no force and do not count
         const bool kinetic_ok = r.contacts > 0 && r.loaded_kinetic_energy <= eq.kinetic_tolerance * r.elastic_energy;
         const bool done = stress_ok && force_ok && kinetic_ok;
-        after_steps(stage, r, done);
+        after_steps(stage, r, done, k, first);
         if (done) {
           sr.equilibrium = true;
           break;
@@ -339,6 +392,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
 
   if (write) {
     write_frame();
+    write_checkpoint_now(last_stage, last_stage_first);
     StateFileInfo info{scene.source_text, j.dump(), scene.stages.back().name};
     write_state(opt.out_dir + "/state.h5", result.final, info);
     write_text_file(opt.out_dir + "/summary.json", j.dump(2) + "\n");

@@ -220,10 +220,12 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
     t.get("log_interval", o.log_interval);
     t.get("vtk_interval", o.vtk_interval);
     t.get("progress_seconds", o.progress_seconds);
+    t.get("checkpoint_interval", o.checkpoint_interval);
     t.finish();
     require(o.log_interval >= 1, t, "log_interval", "must be at least 1");
     require(o.vtk_interval >= 0, t, "vtk_interval", "must be non-negative");
     require(o.progress_seconds >= 0, t, "progress_seconds", "must be non-negative");
+    require(o.checkpoint_interval >= 0, t, "checkpoint_interval", "must be non-negative");
   }
   {
     const toml::node* n = doc.get("stages");

@@ -228,3 +228,37 @@ TEST_P(FrictionBackend, StressIncludesTangentialForces) {
 INSTANTIATE_TEST_SUITE_P(Backends, FrictionBackend, ::testing::ValuesIn(gs::available_backends()));
 
 }  // namespace
+
+namespace {
+
+// Restart identity at the engine level: continuing from a checkpoint gives the uninterrupted trajectory
+// bit for bit, frictionless and frictional, across neighbour rebuilds that happen after the restart.
+class RestartBackend : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(RestartBackend, CheckpointContinuesBitForBit) {
+  for (double mu : {0.0, 0.3}) {
+    const auto s = squeezed(300, 31);
+    auto c = cfg(GetParam(), mu, gs::ContactModel::Auto);
+    auto a = gs::make_engine(s, c);
+    a->advance(250);
+    const auto ck = a->checkpoint();
+    a->advance(400);
+    auto b = gs::make_engine(ck, c);
+    EXPECT_EQ(b->report().step, 250);
+    b->advance(400);
+    const auto sa = a->state(), sb = b->state();
+    EXPECT_GT(a->report().rebuilds, ck.builds) << "the test should cross a rebuild";
+    for (std::size_t i = 0; i < sa.particles.size(); ++i)
+      for (int k = 0; k < 3; ++k) {
+        ASSERT_EQ(sa.particles.position[i][k], sb.particles.position[i][k]) << "mu " << mu << " particle " << i;
+        ASSERT_EQ(sa.particles.velocity[i][k], sb.particles.velocity[i][k]);
+        if (mu > 0) ASSERT_EQ(sa.particles.angular_velocity[i][k], sb.particles.angular_velocity[i][k]);
+      }
+    EXPECT_EQ(sa.cell.length, sb.cell.length);
+    EXPECT_EQ(a->report().stress, b->report().stress);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, RestartBackend, ::testing::ValuesIn(gs::available_backends()));
+
+}  // namespace

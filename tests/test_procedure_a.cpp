@@ -104,3 +104,41 @@ TEST(ProcedureD, FrictionalCompressionIsLooseAndPoorlyCoordinated) {
   EXPECT_LT(r.measurements.backbone.z_star, 5.2);
   EXPECT_GT(r.measurements.backbone.z_star, 4.0);
 }
+
+#include <filesystem>
+
+#include "grainstate/io.hpp"
+
+// Restart identity through the run loop and the checkpoint file: a run interrupted after 3000 steps and
+// resumed ends bit for bit where the uninterrupted run ends (frictional scene: history and rotations).
+TEST(Restart, InterruptedRunResumesBitForBit) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::temp_directory_path() / "gs_restart";
+  fs::remove_all(root);
+  const std::string scene_path = std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_D.toml";
+  const std::vector<std::string> common = {"sample.particles=150", "output.progress_seconds=0"};
+  auto with = [&](std::vector<std::string> extra) {
+    extra.insert(extra.end(), common.begin(), common.end());
+    return gs::load_scene(scene_path, extra);
+  };
+  gs::RunOptions full, part, resumed;
+  full.out_dir = (root / "full").string();
+  part.out_dir = (root / "part").string();
+  resumed.out_dir = part.out_dir;
+  resumed.resume = part.out_dir + "/checkpoint.h5";
+  full.progress = part.progress = resumed.progress = false;
+  const auto a = gs::run_scene(with({"stages.0.max_steps=8000"}), full);
+  gs::run_scene(with({"stages.0.max_steps=3000"}), part);
+  const auto b = gs::run_scene(with({"stages.0.max_steps=8000"}), resumed);
+  ASSERT_EQ(a.steps, b.steps);
+  const auto sa = a.final.state, sb = b.final.state;
+  for (std::size_t i = 0; i < sa.particles.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_EQ(sa.particles.position[i][k], sb.particles.position[i][k]) << "particle " << i;
+      ASSERT_EQ(sa.particles.angular_velocity[i][k], sb.particles.angular_velocity[i][k]);
+    }
+  EXPECT_EQ(a.summary["pressure"], b.summary["pressure"]);
+  // the checkpoint is also a state file
+  EXPECT_NO_THROW(gs::read_state(part.out_dir + "/checkpoint.h5"));
+  fs::remove_all(root);
+}

@@ -25,6 +25,18 @@ struct StateFileInfo {
 void write_state(const std::string& path, const Snapshot& s, const StateFileInfo& info);
 Snapshot read_state(const std::string& path, StateFileInfo* info = nullptr);
 
+// Checkpoints: the engine's complete state plus where the run loop stands. Layout: a state file (so
+// `analyze` and `sample.from` read it too) with groups /checkpoint/{engine,neighbors,history} and attributes
+// run_stage (index), run_stage_first_step, run_progress (JSON of the loop's output bookkeeping).
+struct RunPosition {
+  int stage = 0;                     // index into the scene's stages
+  std::int64_t stage_first_step = 0; // step at which that stage began
+  std::string progress;              // JSON: log/VTK bookkeeping
+};
+void write_checkpoint(const std::string& path, const EngineCheckpoint& ck, const Snapshot& view,
+                      const StateFileInfo& info, const RunPosition& pos);
+EngineCheckpoint read_checkpoint(const std::string& path, RunPosition* pos, StateFileInfo* info = nullptr);
+
 // A frame: particles (.vtu) and contact network (.vtp) named <stem>_<index>.vt?; returns their file names.
 struct VtkFrame {
   std::string particles, contacts;
@@ -41,7 +53,7 @@ void write_text_file(const std::string& path, const std::string& text);
 class CsvLog {
  public:
   CsvLog() = default;
-  explicit CsvLog(const std::string& path, const std::vector<std::string>& columns);
+  CsvLog(const std::string& path, const std::vector<std::string>& columns, bool append = false);
   ~CsvLog();
   CsvLog(const CsvLog&) = delete;
   CsvLog& operator=(const CsvLog&) = delete;

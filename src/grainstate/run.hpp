@@ -19,6 +19,7 @@ struct RunOptions {
   std::string out_dir;         // empty: write nothing (tests)
   bool progress = true;        // progress lines on stderr
   std::string backend;         // overrides numerics.backend when set
+  std::string resume;          // a checkpoint to continue from (an interrupted run of the same scene)
 };
 
 struct StageResult {

@@ -66,6 +66,7 @@ struct OutputParams {
   std::int64_t log_interval = 1000;  // steps between log.csv rows
   std::int64_t vtk_interval = 0;     // steps between VTK frames (0: final state only)
   double progress_seconds = 2.0;     // seconds between progress lines (0: none)
+  std::int64_t checkpoint_interval = 0;  // steps between DIR/checkpoint.h5 updates (0: at the end only)
 };
 
 struct Scene {

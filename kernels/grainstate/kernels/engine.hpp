@@ -86,6 +86,7 @@ class Engine {
   virtual void set_material(const MaterialParams& m) = 0;
   virtual void rebuild_neighbors() = 0;  // force a Verlet-list rebuild now (history is carried over)
   virtual State state() const = 0;
+  virtual EngineCheckpoint checkpoint() const = 0;
   virtual Snapshot snapshot() const = 0;
   virtual std::string backend() const = 0;
   virtual bool frictional() const = 0;           // compiled with tangential forces and rotations
@@ -95,6 +96,8 @@ class Engine {
 };
 
 std::unique_ptr<Engine> make_engine(const State& initial, const EngineConfig& config);
+// Continues exactly where checkpoint() left off (the config's contact model must match the checkpoint's).
+std::unique_ptr<Engine> make_engine(const EngineCheckpoint& checkpoint, const EngineConfig& config);
 std::vector<std::string> available_backends();
 
 }  // namespace gs

@@ -189,6 +189,31 @@ class NeighborList {
     Kokkos::Profiling::popRegion();
   }
 
+  // Puts back a list saved from another instance (restart): contents, reference positions, counters.
+  template <class HostInts, class HostVectors>
+  void restore(const HostInts& offs, const HostInts& neigh, const HostVectors& s_build, const Vec3& L_build,
+               int n_builds, double cut, double sk) {
+    offsets = IntView("gs::neighbors::offsets", offs.size());
+    neighbors = IntView("gs::neighbors::list", neigh.size());
+    s_build_ = Kokkos::View<double* [3], memory_space>("gs::neighbors::s_build", s_build.size());
+    bin_of_ = IntView("gs::neighbors::bin_of", s_build.size());
+    bin_items_ = IntView("gs::neighbors::bin_items", s_build.size());
+    auto ho = Kokkos::create_mirror_view(offsets);
+    auto hn = Kokkos::create_mirror_view(neighbors);
+    auto hs = Kokkos::create_mirror_view(s_build_);
+    for (std::size_t k = 0; k < offs.size(); ++k) ho(k) = offs[k];
+    for (std::size_t k = 0; k < neigh.size(); ++k) hn(k) = neigh[k];
+    for (std::size_t k = 0; k < s_build.size(); ++k)
+      for (int a = 0; a < 3; ++a) hs(k, a) = s_build[k][a];
+    Kokkos::deep_copy(offsets, ho);
+    Kokkos::deep_copy(neighbors, hn);
+    Kokkos::deep_copy(s_build_, hs);
+    L_build_ = L_build;
+    builds = n_builds;
+    cutoff = cut;
+    skin = sk;
+  }
+
   int pair_count() const {
     int total = 0;
     Kokkos::deep_copy(total, Kokkos::subview(offsets, offsets.extent(0) - 1));

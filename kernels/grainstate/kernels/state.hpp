@@ -56,4 +56,20 @@ struct Snapshot {
   std::vector<Vec3d> force;  // net force per particle, N
 };
 
+// The engine's complete device state: restoring it continues a run bit for bit (same backend and thread
+// count). Positions are as on the device (not wrapped); the Verlet list, its reference positions and the
+// tangential history are kept slot by slot.
+struct EngineCheckpoint {
+  State state;
+  std::vector<Vec3d> force, torque;        // torque empty for frictionless engines
+  std::vector<int> offsets, neighbors;     // CSR half list
+  std::vector<Vec3d> reduced_at_build;     // s = x / L at the last build
+  Vec3d length_at_build{};
+  int builds = 0;
+  double cutoff = 0, skin = 0, contact_range = 0;
+  std::vector<Vec3d> history_force;        // per list slot (frictional engines)
+  std::vector<double> history_overlap;
+  std::vector<double> scalars;             // the step report and the contact virial, see engine.cpp
+};
+
 }  // namespace gs
