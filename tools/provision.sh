@@ -9,7 +9,7 @@
 #   GRAINSTATE_NO_APT=1  skip apt (for machines where packages are managed otherwise)
 set -euo pipefail
 
-DEPS="${GRAINSTATE_DEPS:-$HOME/.cache/grainstate}"
+DEPS="${GRAINSTATE_DEPS:-${HOME:-/root}/.cache/grainstate}"
 KOKKOS_PREFIX="$DEPS/kokkos-openmp"
 say() { echo "[provision] $*" >&2; }
 

@@ -9,7 +9,11 @@ cd "$here"
 bash tools/provision.sh
 build="${GRAINSTATE_BUILD_DIR:-build}"
 args=(-S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE="${GRAINSTATE_BUILD_TYPE:-Release}")
-if [ -n "${Kokkos_ROOT:-}" ]; then args+=(-DKokkos_ROOT="$Kokkos_ROOT"); fi
+if [ -n "${Kokkos_ROOT:-}" ]; then
+  args+=(-DKokkos_ROOT="$Kokkos_ROOT")
+else
+  args+=(-DCMAKE_PREFIX_PATH="${GRAINSTATE_DEPS:-${HOME:-/root}/.cache/grainstate}/kokkos-openmp")
+fi
 if [ ! -f "$build/build.ninja" ] || [ -n "${Kokkos_ROOT:-}" ]; then
   cmake "${args[@]}" >/dev/null
 fi
