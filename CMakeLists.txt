@@ -19,7 +19,11 @@ list(APPEND CMAKE_PREFIX_PATH "$ENV{HOME}/.cache/grainstate/kokkos-openmp")
 if(DEFINED ENV{GRAINSTATE_DEPS})
   list(APPEND CMAKE_PREFIX_PATH "$ENV{GRAINSTATE_DEPS}/kokkos-openmp")
 endif()
-find_package(Kokkos 3.4 REQUIRED)
+# No version in find_package: Kokkos' version file accepts only its own major version, and we take 3.4 ... 5.x.
+find_package(Kokkos REQUIRED)
+if(Kokkos_VERSION VERSION_LESS 3.4 OR NOT Kokkos_VERSION VERSION_LESS 6.0)
+  message(FATAL_ERROR "grainstate needs Kokkos 3.4 ... 5.x; found ${Kokkos_VERSION} at ${Kokkos_DIR}")
+endif()
 message(STATUS "grainstate: Kokkos ${Kokkos_VERSION} devices: ${Kokkos_DEVICES}")
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
