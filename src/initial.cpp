@@ -80,19 +80,22 @@ State make_granular_gas(const SampleParams& p) {
           "could not place particle {} of {} without overlap at sample.solid_fraction = {}: lower it", i + 1, n,
           p.solid_fraction));
   }
-  // random velocities with zero total momentum
+  randomize_velocities(s.particles, p.velocity, rng);
+  return s;
+}
+
+void randomize_velocities(ParticleData& p, double rms, Random& rng) {
   Vec3d mom{0, 0, 0};
   double mtot = 0;
-  for (int i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < p.size(); ++i) {
     for (int a = 0; a < 3; ++a) {
-      s.particles.velocity[i][a] = p.velocity * rng.normal();
-      mom[a] += s.particles.mass[i] * s.particles.velocity[i][a];
+      p.velocity[i][a] = rms * rng.normal();
+      mom[a] += p.mass[i] * p.velocity[i][a];
     }
-    mtot += s.particles.mass[i];
+    mtot += p.mass[i];
   }
-  for (int i = 0; i < n; ++i)
-    for (int a = 0; a < 3; ++a) s.particles.velocity[i][a] -= mom[a] / mtot;
-  return s;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (int a = 0; a < 3; ++a) p.velocity[i][a] -= mom[a] / mtot;
 }
 
 }  // namespace gs

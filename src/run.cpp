@@ -270,19 +270,12 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
         engine->set_material(shake.material);
         engine->set_cell_control(shake.cell);
       } else {
-      State s = engine->state();
-      Random rng(scene.sample.seed * 1000003ull + k);
-      Vec3d mom{0, 0, 0};
-      for (std::size_t i = 0; i < s.particles.size(); ++i)
-        for (int a = 0; a < 3; ++a) {
-          s.particles.velocity[i][a] = stage.velocity * rng.normal();
-          mom[a] += s.particles.mass[i] * s.particles.velocity[i][a];
-        }
-      for (std::size_t i = 0; i < s.particles.size(); ++i)
-        for (int a = 0; a < 3; ++a) s.particles.velocity[i][a] -= mom[a] / sc.m_total;
-      s.particles.angular_velocity.assign(s.particles.size(), {0, 0, 0});
-      s.cell.rate = {0, 0, 0};
-      engine = make_engine(s, shake);
+        State s = engine->state();
+        Random rng(scene.sample.seed * 1000003ull + k);
+        randomize_velocities(s.particles, stage.velocity, rng);
+        s.particles.angular_velocity.assign(s.particles.size(), {0, 0, 0});
+        s.cell.rate = {0, 0, 0};
+        engine = make_engine(s, shake);
       }
       const std::int64_t shake_first = resumed_here ? first : engine->report().step;
       last_stage_first = shake_first;

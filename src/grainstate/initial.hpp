@@ -26,4 +26,7 @@ class Random {
   std::uint64_t s_;
 };
 
+// Gaussian random velocities, RMS `rms` per component, with the total momentum removed.
+void randomize_velocities(ParticleData& p, double rms, Random& rng);
+
 }  // namespace gs
