@@ -61,7 +61,7 @@ Collision collide(const std::string& backend, double zeta, double dt_factor) {
     s.particles.id[i] = i;
     s.particles.radius[i] = kD / 2;
     s.particles.mass[i] = m;
-    s.particles.position[i] = {L / 2 + (i ? 0.55 : -0.55) * kD, L / 2, L / 2};
+    s.particles.position[i] = {L / 2 + (i ? 0.501 : -0.501) * kD, L / 2, L / 2};  // gap 0.002 d
     s.particles.velocity[i] = {i ? -u : u, 0, 0};
   }
   gs::EngineConfig c;
@@ -77,13 +77,17 @@ Collision collide(const std::string& backend, double zeta, double dt_factor) {
   auto e = gs::make_engine(s, c);
   Collision out{e->report().kinetic_energy, 0, 0};
   const double e0 = out.ke_before;
-  const int steps = static_cast<int>(3 * (0.2 * kD / (2 * u)) / c.time_step);  // well past separation
-  for (int k = 0; k < steps; ++k) {
+  // step until the contact has begun and ended
+  bool touched = false;
+  for (int k = 0; k < 1000000; ++k) {
     const auto& r = e->advance(1);
     if (zeta == 0.0) {
       out.max_energy_error = std::max(out.max_energy_error, std::fabs(r.kinetic_energy + r.elastic_energy - e0) / e0);
     }
+    touched = touched || r.contacts > 0;
+    if (touched && r.contacts == 0) break;
   }
+  EXPECT_TRUE(touched);
   EXPECT_EQ(e->report().contacts, 0) << "the spheres should have separated";
   out.ke_after = e->report().kinetic_energy;
   return out;
