@@ -1,7 +1,7 @@
 // Throughput of the frictionless engine on dense packings: particle-steps per second and bytes per
 // particle, for 4k, 32k and 256k beads, on the serial backend (1 thread) and OpenMP (all threads).
 //
-//   build/bin/bench_dense_steps [--steps N] [--sizes 4096,32768,262144] [--backends serial,openmp]
+//   build/bin/bench_dense_steps [--steps N] [--sizes 4096,32768,262144] [--backends serial,openmp] [--friction MU]
 //
 // The packing: a 16^3 simple-cubic lattice (spacing 1.6 d, jitter 0.2 d) compressed at constant strain
 // rate to Phi = 0.645 over 40000 steps of 2e-8 s and relaxed 2000 steps (the LAMMPS anchor's protocol,
@@ -22,9 +22,12 @@ namespace {
 
 constexpr double kD = 1e-3, kRho = 2500, kDt = 2e-8;
 
+double g_friction = 0.0;  // --friction MU: time the Hertz-Mindlin engine instead
+
 gs::EngineConfig base_config(const std::string& backend) {
   gs::EngineConfig c;
   c.backend = backend;
+  c.material.friction = g_friction;
   c.skin = 0.1 * kD;
   c.time_step = kDt;
   c.material.damping_ratio = 0.5;
@@ -103,9 +106,14 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--steps")) steps = std::atol(argv[++i]);
     else if (!std::strcmp(argv[i], "--sizes")) sizes = split(argv[++i]);
     else if (!std::strcmp(argv[i], "--backends")) backends = split(argv[++i]);
+    else if (!std::strcmp(argv[i], "--friction")) g_friction = std::atof(argv[++i]);
   }
   fmt::print(stderr, "preparing the dense 4096-bead packing (42000 steps)...\n");
+  const double mu = g_friction;
+  g_friction = 0.0;  // the packing is prepared frictionless either way
   const auto base = lattice_packing();
+  g_friction = mu;
+  fmt::print("{} engine (mu = {})\n\n", mu > 0 ? "Hertz-Mindlin" : "frictionless Hertz", mu);
   fmt::print("| beads | backend | threads | steps | contacts/bead | rebuilds | rebuild share | particle-steps/s | bytes/bead |\n");
   fmt::print("|---:|---|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& sz : sizes) {
