@@ -338,8 +338,9 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
     if (stage.save_state || stage.type == "compress") {
       const Snapshot snap = engine->snapshot();
       const auto m = analysis::measure(snap, backbone_min_contacts(mat.friction));
+      const auto mj = measurements_json(m);
       for (const char* key : {"phi", "z_star", "z", "rattler_fraction", "pressure", "bulk_voigt", "bulk_reuss"})
-        sj[key] = measurements_json(m)[key];
+        sj[key] = mj[key];
       if (write && stage.save_state) {
         std::filesystem::create_directories(opt.out_dir + "/states");
         const std::string path = opt.out_dir + "/states/" + stage.name + ".h5";
