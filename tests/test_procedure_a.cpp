@@ -142,3 +142,27 @@ TEST(Restart, InterruptedRunResumesBitForBit) {
   EXPECT_NO_THROW(gs::read_state(part.out_dir + "/checkpoint.h5"));
   fs::remove_all(root);
 }
+
+// Any state file seeds a new scene: the particles and the cell are taken from it, the gas keys ignored.
+TEST(Restart, StateFileSeedsANewScene) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::temp_directory_path() / "gs_seed";
+  fs::remove_all(root);
+  gs::RunOptions first;
+  first.out_dir = (root / "first").string();
+  first.progress = false;
+  const auto a = gs::run_scene(gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml",
+                                              {"sample.particles=120", "stages.0.max_steps=20000"}),
+                               first);
+  const std::string from = first.out_dir + "/state.h5";
+  gs::RunOptions second;
+  second.progress = false;
+  const auto b = gs::run_scene(
+      gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_D.toml",
+                     {"sample.from=\"" + from + "\"", "sample.particles=7", "stages.0.max_steps=100"}),
+      second);
+  EXPECT_EQ(b.final.state.particles.size(), 120u) << "sample.particles is ignored with sample.from";
+  EXPECT_EQ(b.final.state.step, a.final.state.step + 100) << "the step count goes on from the state";
+  EXPECT_TRUE(b.summary["frictional"].get<bool>());
+  fs::remove_all(root);
+}
