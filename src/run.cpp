@@ -210,7 +210,6 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
     }
     if (scene.output.checkpoint_interval > 0 && r.step - last_checkpoint >= scene.output.checkpoint_interval)
       write_checkpoint_now(k, stage_first);
-    return force_ratio;
   };
 
   nlohmann::json stage_json = nlohmann::json::array();
