@@ -2,6 +2,7 @@
 // backend the Kokkos install enables. All device work is here and in the headers beside it.
 #include <Kokkos_Core.hpp>
 #include <Kokkos_ScatterView.hpp>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -51,7 +52,7 @@ class EngineImpl final : public Engine {
   static constexpr bool kFriction = Law::has_friction;
 
  public:
-  EngineImpl(const State& s, const EngineConfig& c, const std::string& name)
+  EngineImpl(const State& s, const std::vector<Contact>* history, const EngineConfig& c, const std::string& name)
       : name_(name), config_(c), law_(make_law<Law>(c.material)) {
     particles_.upload(s.particles, kFriction);
     cell_.L = to_vec3(s.cell.length);
@@ -65,6 +66,8 @@ class EngineImpl final : public Engine {
     scatter_ = ScatterForces(particles_.f);
     if constexpr (kFriction) torque_scatter_ = ScatterForces(particles_.torque);
     rebuild();
+    if constexpr (kFriction)
+      if (history) seed_history(*history);
     compute_forces();
     kick(0.0);
   }
@@ -269,6 +272,30 @@ class EngineImpl final : public Engine {
     report_.rebuilds = neighbors_.builds;
   }
 
+  // Tangential forces of a state file's contacts (pairs i < j by index) into the list slots they occupy.
+  void seed_history(const std::vector<Contact>& contacts) {
+    auto offs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), neighbors_.offsets);
+    auto neigh = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), neighbors_.neighbors);
+    auto hf = Kokkos::create_mirror_view(history_.force);
+    auto ho = Kokkos::create_mirror_view(history_.overlap);
+    Kokkos::deep_copy(hf, 0.0);
+    Kokkos::deep_copy(ho, 0.0);
+    const int n = particles_.size();
+    for (const auto& c : contacts) {
+      if (c.i < 0 || c.j <= c.i || c.j >= n)
+        throw std::runtime_error("contact history names a pair outside the sample or not ordered i < j");
+      const int* first = neigh.data() + offs(c.i);
+      const int* last = neigh.data() + offs(c.i + 1);
+      const int* at = std::lower_bound(first, last, c.j);  // rows are sorted by partner
+      if (at == last || *at != c.j) continue;              // no longer within the list's range
+      const int k = static_cast<int>(at - neigh.data());
+      for (int a = 0; a < 3; ++a) hf(k, a) = c.tangential_force[a];
+      ho(k) = c.overlap;
+    }
+    Kokkos::deep_copy(history_.force, hf);
+    Kokkos::deep_copy(history_.overlap, ho);
+  }
+
   void carry_history(const History& old, const IntView& oo, const IntView& on) {
     const History now = history_;
     const auto no = neighbors_.offsets;
@@ -471,14 +498,14 @@ class EngineImpl final : public Engine {
   StepReport report_;
 };
 
-template <class Space, class Source>
-std::unique_ptr<Engine> make_for_space(const Source& s, const EngineConfig& c, const std::string& name) {
+template <class Space, class... Source>
+std::unique_ptr<Engine> make_for_space(const EngineConfig& c, const std::string& name, const Source&... s) {
   const bool frictional = c.model == ContactModel::Frictional ||
                           (c.model == ContactModel::Auto && c.material.friction > 0.0);
   if (!frictional && c.material.friction > 0.0)
     throw std::runtime_error("friction > 0 requested with the frictionless contact model");
-  if (frictional) return std::make_unique<EngineImpl<Space, FrictionalHertzMindlin>>(s, c, name);
-  return std::make_unique<EngineImpl<Space, FrictionlessHertz>>(s, c, name);
+  if (frictional) return std::make_unique<EngineImpl<Space, FrictionalHertzMindlin>>(s..., c, name);
+  return std::make_unique<EngineImpl<Space, FrictionlessHertz>>(s..., c, name);
 }
 
 }  // namespace detail
@@ -498,19 +525,19 @@ std::vector<std::string> available_backends() {
 }
 
 namespace detail {
-template <class Source>
-std::unique_ptr<Engine> make_engine_from(const Source& s, const EngineConfig& c) {
+template <class... Source>
+std::unique_ptr<Engine> make_engine_from(const EngineConfig& c, const Source&... s) {
   if (!(c.time_step > 0)) throw std::runtime_error("time step must be positive");
   std::string b = c.backend;
   if (b == "default") b = available_backends().back();
 #ifdef KOKKOS_ENABLE_SERIAL
-  if (b == "serial") return make_for_space<Kokkos::Serial>(s, c, b);
+  if (b == "serial") return make_for_space<Kokkos::Serial>(c, b, s...);
 #endif
 #ifdef KOKKOS_ENABLE_OPENMP
-  if (b == "openmp") return make_for_space<Kokkos::OpenMP>(s, c, b);
+  if (b == "openmp") return make_for_space<Kokkos::OpenMP>(c, b, s...);
 #endif
 #ifdef KOKKOS_ENABLE_CUDA
-  if (b == "cuda") return make_for_space<Kokkos::Cuda>(s, c, b);
+  if (b == "cuda") return make_for_space<Kokkos::Cuda>(c, b, s...);
 #endif
   std::string list;
   for (const auto& n : available_backends()) list += " " + n;
@@ -521,7 +548,12 @@ std::unique_ptr<Engine> make_engine_from(const Source& s, const EngineConfig& c)
 
 std::unique_ptr<Engine> make_engine(const State& s, const EngineConfig& c) {
   if (s.particles.size() == 0) throw std::runtime_error("the sample has no particles");
-  return detail::make_engine_from(s, c);
+  return detail::make_engine_from(c, s, static_cast<const std::vector<Contact>*>(nullptr));
+}
+
+std::unique_ptr<Engine> make_engine(const State& s, const EngineConfig& c, const std::vector<Contact>& history) {
+  if (s.particles.size() == 0) throw std::runtime_error("the sample has no particles");
+  return detail::make_engine_from(c, s, &history);
 }
 
 std::unique_ptr<Engine> make_engine(const EngineCheckpoint& ck, const EngineConfig& c) {
@@ -530,7 +562,7 @@ std::unique_ptr<Engine> make_engine(const EngineCheckpoint& ck, const EngineConf
   cc.model = ck.torque.empty() ? ContactModel::Frictionless : ContactModel::Frictional;
   if (cc.model == ContactModel::Frictionless && cc.material.friction > 0)
     throw std::runtime_error("the checkpoint was written by a frictionless engine; it cannot continue with friction");
-  return detail::make_engine_from(ck, cc);
+  return detail::make_engine_from(cc, ck);
 }
 
 }  // namespace gs

@@ -83,6 +83,7 @@ nlohmann::json measurements_json(const analysis::Measurements& m) {
 RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   const auto t_start = Clock::now();
   State initial;
+  std::vector<Contact> from_contacts;  // sample.from: the state's contacts carry the tangential history
   EngineCheckpoint resume_ck;
   RunPosition resume_pos;
   const bool resuming = !opt.resume.empty();
@@ -95,8 +96,9 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   } else if (scene.sample.from.empty()) {
     initial = make_granular_gas(scene.sample);
   } else {
-    initial = read_state(scene.sample.from).state;
-    initial.particles.angular_velocity.clear();
+    Snapshot from = read_state(scene.sample.from);
+    initial = std::move(from.state);
+    from_contacts = std::move(from.contacts);
   }
   const auto sc = scales_of(initial.particles);
   const auto& num = scene.numerics;
@@ -117,7 +119,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   ec.cell.mass = num.cell_mass_factor * sc.m_total;
   ec.cell.damping = num.cell_damping;
   ec.time_step = stable_time_step(scene, initial.particles, scene.stages.front().pressure, 0.0);
-  auto engine = resuming ? make_engine(resume_ck, ec) : make_engine(initial, ec);
+  auto engine = resuming ? make_engine(resume_ck, ec) : make_engine(initial, ec, from_contacts);
 
   // Output folder only once the input has been validated and the sample built.
   const bool write = !opt.out_dir.empty();

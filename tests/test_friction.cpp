@@ -262,3 +262,48 @@ TEST_P(RestartBackend, CheckpointContinuesBitForBit) {
 INSTANTIATE_TEST_SUITE_P(Backends, RestartBackend, ::testing::ValuesIn(gs::available_backends()));
 
 }  // namespace
+
+namespace {
+
+// A state file's contacts carry the tangential history: an engine seeded from a snapshot starts with the same
+// tangential forces, and so the same stress, as the engine that wrote it (an unseeded one starts with none).
+class SeedBackend : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SeedBackend, SnapshotContactsSeedTheTangentialHistory) {
+  const auto s = squeezed(300, 37);
+  auto c = cfg(GetParam(), 0.3, gs::ContactModel::Auto);
+  c.material.damping_ratio = 0.0;  // normal forces (and so the Coulomb caps) independent of velocities
+  auto a = gs::make_engine(s, c);
+  a->advance(300);
+  auto snap = a->snapshot();
+  // at rest, the first force evaluation adds no tangential increment: the seeded forces are the stored ones
+  for (auto& v : snap.state.particles.velocity) v = {0, 0, 0};
+  for (auto& w : snap.state.particles.angular_velocity) w = {0, 0, 0};
+  snap.state.cell.rate = {0, 0, 0};
+  auto seeded = gs::make_engine(snap.state, c, snap.contacts);
+  auto bare = gs::make_engine(snap.state, c);
+  const auto ss = seeded->snapshot(), sb = bare->snapshot();
+  ASSERT_EQ(ss.contacts.size(), snap.contacts.size());
+  double ft = 0, dt = 0, db = 0;
+  for (std::size_t k = 0; k < snap.contacts.size(); ++k) {
+    ASSERT_EQ(ss.contacts[k].i, snap.contacts[k].i);
+    ASSERT_EQ(ss.contacts[k].j, snap.contacts[k].j);
+    for (int a3 = 0; a3 < 3; ++a3) {
+      ft = std::max(ft, std::fabs(snap.contacts[k].tangential_force[a3]));
+      dt = std::max(dt, std::fabs(ss.contacts[k].tangential_force[a3] - snap.contacts[k].tangential_force[a3]));
+      db = std::max(db, std::fabs(sb.contacts[k].tangential_force[a3]));
+    }
+  }
+  ASSERT_GT(ft, 0.0);
+  EXPECT_LE(dt, 1e-9 * ft);
+  EXPECT_EQ(db, 0.0) << "an unseeded engine starts from no tangential force";
+  const auto expect = gs::analysis::stress_tensor(snap);  // the writer's contacts, no kinetic part
+  const double p = std::fabs(expect[0][0] + expect[1][1] + expect[2][2]) / 3;
+  const int ab[6][2] = {{0, 0}, {1, 1}, {2, 2}, {1, 2}, {0, 2}, {0, 1}};
+  for (int k = 0; k < 6; ++k)
+    EXPECT_NEAR(seeded->report().stress[k], expect[ab[k][0]][ab[k][1]], 1e-9 * p) << "component " << k;
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, SeedBackend, ::testing::ValuesIn(gs::available_backends()));
+
+}  // namespace

@@ -96,6 +96,10 @@ class Engine {
 };
 
 std::unique_ptr<Engine> make_engine(const State& initial, const EngineConfig& config);
+// As above, and a frictional engine starts with the tangential forces of `history` (a state file's contacts:
+// pairs i < j by particle index); pairs not in it start with none. Frictionless engines ignore it.
+std::unique_ptr<Engine> make_engine(const State& initial, const EngineConfig& config,
+                                    const std::vector<Contact>& history);
 // Continues exactly where checkpoint() left off (the config's contact model must match the checkpoint's).
 std::unique_ptr<Engine> make_engine(const EngineCheckpoint& checkpoint, const EngineConfig& config);
 std::vector<std::string> available_backends();
