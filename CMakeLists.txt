@@ -46,6 +46,9 @@ target_compile_options(gs_kernels PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${GS_WARN}>)
 # ---- analysis: host code on snapshots (Eigen), no Kokkos ---------------------------------------
 add_library(gs_analysis
   analysis/coordination.cpp
+  analysis/elasticity.cpp
+  analysis/fabric.cpp
+  analysis/order.cpp
   analysis/measurements.cpp)
 target_include_directories(gs_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/analysis
                                               ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
@@ -57,6 +60,7 @@ add_library(gs_app
   src/scene.cpp
   src/initial.cpp
   src/run.cpp
+  src/probe.cpp
   src/io_hdf5.cpp
   src/io_vtk.cpp
   src/io_text.cpp)

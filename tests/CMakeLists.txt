@@ -6,12 +6,16 @@ add_executable(grainstate_tests
   test_engine.cpp
   test_scene_io.cpp
   test_procedure_a.cpp
-  test_friction.cpp)
+  test_friction.cpp
+  test_elasticity.cpp
+  test_structure.cpp
+  testing_samples.cpp)
 target_link_libraries(grainstate_tests PRIVATE gs_app GTest::gtest)
 include(GoogleTest)
 gtest_discover_tests(grainstate_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")
 target_compile_definitions(grainstate_tests PRIVATE GRAINSTATE_CLI="$<TARGET_FILE:grainstate>"
-                                                    GRAINSTATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+                                                    GRAINSTATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                    GRAINSTATE_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(grainstate_tests grainstate)
 # The backend-invariance checks again with a single OpenMP thread (the discovered tests use two).
 add_test(NAME BackendInvariance.OneThread COMMAND grainstate_tests --gtest_filter=*MatchesSerialToRoundOff*)

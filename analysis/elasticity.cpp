@@ -1,0 +1,187 @@
+#include "grainstate/analysis/elasticity.hpp"
+
+#include <Eigen/Dense>
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "grainstate/analysis/coordination.hpp"
+#include "grainstate/analysis/measurements.hpp"
+
+namespace gs::analysis {
+namespace {
+
+using Mat3 = Eigen::Matrix3d;
+using Vec3e = Eigen::Vector3d;
+
+Vec3e to_eigen(const Vec3d& v) { return {v[0], v[1], v[2]}; }
+
+// (E r) as a linear map of the Voigt strain (engineering shears): 3 x 6.
+Eigen::Matrix<double, 3, 6> affine_map(const Vec3e& r) {
+  Eigen::Matrix<double, 3, 6> a = Eigen::Matrix<double, 3, 6>::Zero();
+  a(0, 0) = r(0), a(0, 4) = 0.5 * r(2), a(0, 5) = 0.5 * r(1);
+  a(1, 1) = r(1), a(1, 3) = 0.5 * r(2), a(1, 5) = 0.5 * r(0);
+  a(2, 2) = r(2), a(2, 3) = 0.5 * r(1), a(2, 4) = 0.5 * r(0);
+  return a;
+}
+
+Mat3 cross_matrix(const Vec3e& n) {  // N v = n x v
+  Mat3 m;
+  m << 0, -n(2), n(1), n(2), 0, -n(0), -n(1), n(0), 0;
+  return m;
+}
+
+Voigt6 to_voigt6(const Eigen::Matrix<double, 6, 6>& m) {
+  Voigt6 c{};
+  for (int a = 0; a < 6; ++a)
+    for (int b = 0; b < 6; ++b) c[a][b] = m(a, b);
+  return c;
+}
+
+}  // namespace
+
+double bulk_of(const Voigt6& c) {
+  double s = 0;
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) s += c[a][b];
+  return s / 9.0;
+}
+
+double shear_of(const Voigt6& c) {
+  const double diag = c[0][0] + c[1][1] + c[2][2];
+  const double off = c[0][1] + c[0][2] + c[1][2];
+  const double shear = c[3][3] + c[4][4] + c[5][5];
+  return (diag - off + 3.0 * shear) / 15.0;
+}
+
+ElasticModuli elastic_moduli(const Snapshot& s, const StiffnessOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto& p = s.state.particles;
+  const int n = static_cast<int>(p.size());
+  if (n == 0) throw std::invalid_argument("elastic_moduli: the state has no particles");
+  const double V = s.state.cell.volume();
+  const Measurements meas = measure(s, opt.min_contacts);
+  const Backbone& bb = meas.backbone;
+
+  ElasticModuli out;
+  out.particles = n;
+  out.bulk_reuss = meas.bulk_reuss;
+  double mass = 0;
+  for (double m : p.mass) mass += m;
+  out.density = mass / V;
+
+  const int m = opt.tangential ? 6 : 3;  // unknowns per particle
+  std::vector<int> index(n, -1);
+  int nb = 0;
+  for (int i = 0; i < n; ++i)
+    if (!bb.rattler[i]) index[i] = nb++;
+  out.backbone_particles = nb;
+  const int nq = nb * m;
+  out.unknowns = nq;
+
+  const double nu = opt.poisson_ratio, E = opt.young_modulus;
+  const double e_star = E / (2.0 * (1.0 - nu * nu));
+  const double g_star = E / (2.0 * (1.0 + nu)) / (2.0 * (2.0 - nu));
+  const double a_ref = meas.mean_diameter;
+
+  // local unknowns of a contact: [u_i, (phi_i), u_j, (phi_j), e]
+  const int nl = 2 * m + 6;
+  Eigen::MatrixXd G(3, nl), T(3, nl), H(nl, nl);
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(static_cast<std::size_t>(bb.backbone_contacts) * 4 * m * m + nq);
+  Eigen::MatrixXd Hqe = Eigen::MatrixXd::Zero(nq, 6);
+  Eigen::Matrix<double, 6, 6> Hee = Eigen::Matrix<double, 6, 6>::Zero();
+  const Mat3 I3 = Mat3::Identity();
+
+  for (std::size_t c = 0; c < s.contacts.size(); ++c) {
+    if (!bb.active_contact[c]) continue;
+    const auto& k = s.contacts[c];
+    const Vec3e r = to_eigen(k.branch);
+    const double d = r.norm();
+    const Vec3e nrm = r / d;
+    const Mat3 P = I3 - nrm * nrm.transpose();
+    const double ri = p.radius[k.i], rj = p.radius[k.j];
+    const double r_star = ri * rj / (ri + rj);
+    const double root = std::sqrt(r_star * k.overlap);
+    const double kn = 2.0 * e_star * root;
+    double kt = opt.tangential ? 8.0 * g_star * root : 0.0;
+    if (k.sliding && opt.sliding == StiffnessOptions::Sliding::Free) {
+      kt = 0.0;
+      ++out.sliding_free;
+    }
+    const double fn = 4.0 / 3.0 * e_star * std::sqrt(r_star) * std::pow(k.overlap, 1.5);
+    const auto A = affine_map(r);
+
+    G.setZero();
+    G.block<3, 3>(0, 0) = -I3;
+    G.block<3, 3>(0, m) = I3;
+    G.block<3, 6>(0, 2 * m) = A;
+    H.noalias() = kn * (G.transpose() * nrm) * (nrm.transpose() * G);
+    if (opt.tangential) {
+      const Mat3 N = cross_matrix(nrm);
+      T.noalias() = P * G;
+      T.block<3, 3>(0, 3) = (ri / a_ref) * N;
+      T.block<3, 3>(0, m + 3) = (rj / a_ref) * N;
+      H.noalias() += kt * T.transpose() * T;
+    }
+    if (opt.prestress) H.noalias() -= (fn / d) * G.transpose() * P * G;
+
+    const int base[2] = {index[k.i] * m, index[k.j] * m};
+    for (int bi = 0; bi < 2; ++bi) {
+      for (int bj = 0; bj < 2; ++bj)
+        for (int x = 0; x < m; ++x)
+          for (int y = 0; y < m; ++y) {
+            const double v = H(bi * m + x, bj * m + y);
+            if (v != 0.0) trip.emplace_back(base[bi] + x, base[bj] + y, v);
+          }
+      for (int x = 0; x < m; ++x) Hqe.row(base[bi] + x) += H.block(bi * m + x, 2 * m, 1, 6);
+    }
+    Hee += H.block<6, 6>(2 * m, 2 * m);
+    ++out.contacts;
+  }
+
+  double mean_diag = 0;
+  for (const auto& t : trip)
+    if (t.row() == t.col()) mean_diag += t.value();
+  mean_diag = nq > 0 && mean_diag > 0 ? mean_diag / nq : 1.0;
+  for (int q = 0; q < nq; ++q) trip.emplace_back(q, q, 1e-10 * mean_diag);
+  Eigen::SparseMatrix<double> Hqq(nq, nq);
+  Hqq.setFromTriplets(trip.begin(), trip.end());
+
+  Eigen::Matrix<double, 6, 6> C = Hee;
+  if (nq > 0) {
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(Hqq);
+    if (ldlt.info() != Eigen::Success)
+      throw std::runtime_error("elastic_moduli: the stiffness matrix could not be factorised");
+    const Eigen::VectorXd D = ldlt.vectorD();
+    int small = 0;
+    for (int q = 0; q < nq; ++q) {
+      if (D(q) < -1e-8 * mean_diag) ++out.negative_pivots;
+      else if (D(q) < 1e-8 * mean_diag) ++small;
+    }
+    out.mechanisms = std::max(0, small - 3);
+    const Eigen::MatrixXd X = ldlt.solve(-Hqe);
+    if (ldlt.info() != Eigen::Success) throw std::runtime_error("elastic_moduli: the solve failed");
+    C += Hqe.transpose() * X;
+  }
+  C = (0.5 / V) * (C + C.transpose()).eval();
+  const Eigen::Matrix<double, 6, 6> Ca = 0.5 * (Hee + Hee.transpose()) / V;
+
+  out.stiffness = to_voigt6(C);
+  out.affine = to_voigt6(Ca);
+  out.bulk_modulus = bulk_of(out.stiffness);
+  out.shear_modulus = shear_of(out.stiffness);
+  out.c11 = out.stiffness[0][0];
+  out.c33 = out.stiffness[2][2];
+  out.bulk_voigt = bulk_of(out.affine);
+  out.shear_voigt = shear_of(out.affine);
+  const double m_p = out.bulk_modulus + 4.0 / 3.0 * out.shear_modulus;
+  out.v_p = m_p > 0 ? std::sqrt(m_p / out.density) : 0.0;
+  out.v_s = out.shear_modulus > 0 ? std::sqrt(out.shear_modulus / out.density) : 0.0;
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace gs::analysis

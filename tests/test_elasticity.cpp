@@ -1,0 +1,132 @@
+// Elastic moduli from the stiffness matrix: exact results on hand-made crystals of Hertz contacts, the
+// Voigt/Reuss bounds on a random frictionless packing, and agreement with dynamic probing by the engine.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "grainstate/analysis/elasticity.hpp"
+#include "grainstate/analysis/measurements.hpp"
+#include "testing_samples.hpp"
+
+namespace {
+
+using gs::analysis::StiffnessOptions;
+constexpr double kE = 70e9, kNu = 0.3, kA = 1e-3, kRho = 2500;
+const double kEStar = kE / (2 * (1 - kNu * kNu));
+const double kGStar = kE / (2 * (1 + kNu)) / (2 * (2 - kNu));
+
+StiffnessOptions options(bool tangential, bool prestress) {
+  StiffnessOptions o;
+  o.young_modulus = kE;
+  o.poisson_ratio = kNu;
+  o.tangential = tangential;
+  o.prestress = prestress;
+  return o;
+}
+
+// Simple cubic, spacing d < a: every particle is an inversion centre, so the affine field is the solution.
+// C11 = K_N / d, C12 = 0, C44 = K_T / (2d) - F_N / (2 d^2) (the last term with prestress only).
+TEST(Elasticity, SimpleCubicCrystalIsExact) {
+  const double d = kA * (1 - 1e-4);
+  const auto snap = gs::testing::lattice_snapshot(gs::testing::Lattice::SimpleCubic, 4, d, kA, kRho, kE, kNu);
+  ASSERT_EQ(snap.contacts.size(), 3u * 64u);
+  const double h = kA - d, rs = kA / 4;
+  const double kn = 2 * kEStar * std::sqrt(rs * h), kt = 8 * kGStar * std::sqrt(rs * h);
+  const double fn = 4.0 / 3.0 * kEStar * std::sqrt(rs) * std::pow(h, 1.5);
+  for (bool prestress : {false, true}) {
+    const auto m = gs::analysis::elastic_moduli(snap, options(true, prestress));
+    const auto& c = m.stiffness;
+    const double c44 = kt / (2 * d) - (prestress ? fn / (2 * d * d) : 0.0);
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_NEAR(c[a][a], kn / d, 1e-9 * kn / d);
+      EXPECT_NEAR(c[a + 3][a + 3], c44, 1e-9 * kn / d) << "prestress " << prestress;
+      for (int b = 0; b < 3; ++b)
+        if (a != b) EXPECT_NEAR(c[a][b], 0.0, 1e-9 * kn / d);
+    }
+    EXPECT_NEAR(m.bulk_modulus, kn / (3 * d), 1e-9 * kn / d);
+    EXPECT_EQ(m.negative_pivots, 0);
+    EXPECT_NEAR(m.c11, m.affine[0][0], 1e-9 * kn / d) << "affine is exact";
+  }
+  // central forces only: the crystal has no shear stiffness at all
+  const auto f = gs::analysis::elastic_moduli(snap, options(false, false));
+  EXPECT_NEAR(f.stiffness[3][3], 0.0, 1e-9 * kn / d);
+  EXPECT_NEAR(f.c11, kn / d, 1e-9 * kn / d);
+}
+
+// FCC with central nearest-neighbour springs k: C11 = 2k/A, C12 = C44 = k/A (A the cubic lattice constant),
+// the Cauchy relation; sound speeds from B and G.
+TEST(Elasticity, FaceCentredCubicCrystalIsExact) {
+  const double d = kA * (1 - 1e-4);
+  const auto snap = gs::testing::lattice_snapshot(gs::testing::Lattice::FaceCentredCubic, 3, d, kA, kRho, kE, kNu);
+  ASSERT_EQ(snap.contacts.size(), 6u * 108u);
+  const double h = kA - d, kn = 2 * kEStar * std::sqrt(kA / 4 * h), A = d * std::sqrt(2.0);
+  const auto m = gs::analysis::elastic_moduli(snap, options(false, false));
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(m.stiffness[a][a], 2 * kn / A, 1e-9 * kn / A);
+    EXPECT_NEAR(m.stiffness[a + 3][a + 3], kn / A, 1e-9 * kn / A);
+    EXPECT_NEAR(m.stiffness[a][(a + 1) % 3], kn / A, 1e-9 * kn / A);
+  }
+  const double B = 4 * kn / (3 * A), G = (6 - 3 + 9) * kn / (15 * A);
+  EXPECT_NEAR(m.bulk_modulus, B, 1e-9 * B);
+  EXPECT_NEAR(m.shear_modulus, G, 1e-9 * G);
+  const double rho = 4 * kRho * M_PI * kA * kA * kA / 6 / (A * A * A);
+  EXPECT_NEAR(m.density, rho, 1e-12 * rho);
+  EXPECT_NEAR(m.v_p, std::sqrt((B + 4 * G / 3) / rho), 1e-9 * m.v_p);
+  EXPECT_NEAR(m.v_s, std::sqrt(G / rho), 1e-9 * m.v_s);
+  EXPECT_EQ(m.mechanisms, 0);
+}
+
+// A random frictionless packing at 10 kPa (physics.md): B_Reuss <= B <= B_Voigt without prestress terms;
+// affine G_V / B_V = 0.6 for an isotropic contact distribution; the real G far below G_V.
+TEST(Elasticity, RandomPackingLiesBetweenReussAndVoigt) {
+  const auto& snap = gs::testing::small_a_state();
+  const auto meas = gs::analysis::measure(snap, 4);
+  const auto m = gs::analysis::elastic_moduli(snap, options(false, false));
+  std::printf("[ info ] B %.4g  Reuss %.4g  Voigt %.4g (formula %.4g)  G %.4g  G_V %.4g  %d unknowns %.3f s\n",
+              m.bulk_modulus, m.bulk_reuss, m.bulk_voigt, meas.bulk_voigt, m.shear_modulus, m.shear_voigt,
+              m.unknowns, m.seconds);
+  EXPECT_LE(m.bulk_reuss, m.bulk_modulus);
+  EXPECT_LE(m.bulk_modulus, meas.bulk_voigt);
+  EXPECT_NEAR(m.bulk_voigt, meas.bulk_voigt, 1e-3 * meas.bulk_voigt) << "affine tensor = physics.md's formula";
+  EXPECT_NEAR(m.shear_voigt / m.bulk_voigt, 0.6, 0.05);
+  EXPECT_LT(m.shear_modulus, 0.6 * m.shear_voigt);
+  EXPECT_GT(m.shear_modulus, 0.0);
+  EXPECT_EQ(m.negative_pivots, 0);
+  // prestress terms are formally of relative order 1/kappa (kappa = 3.9e4 at 10 kPa), amplified in a nearly
+  // isostatic network (0.2 % on this sample); they soften
+  const auto mp = gs::analysis::elastic_moduli(snap, options(false, true));
+  EXPECT_NEAR(mp.bulk_modulus, m.bulk_modulus, 1e-2 * m.bulk_modulus);
+  EXPECT_LT(mp.bulk_modulus, m.bulk_modulus);
+  EXPECT_NE(mp.bulk_modulus, m.bulk_modulus);
+  // tangential stiffness stiffens, the shear modulus most
+  const auto mt = gs::analysis::elastic_moduli(snap, options(true, false));
+  EXPECT_GT(mt.bulk_modulus, m.bulk_modulus);
+  EXPECT_GT(mt.shear_modulus / m.shear_modulus, mt.bulk_modulus / m.bulk_modulus);
+}
+
+}  // namespace
+
+#include "grainstate/probe.hpp"
+
+namespace {
+
+// The engine, strained by +-1e-6 along each axis and re-equilibrated at fixed cell, sees the moduli of the
+// stiffness matrix (prestress terms included: the dynamics has them).
+TEST(Elasticity, MatrixAgreesWithDynamicProbing) {
+  const auto& snap = gs::testing::small_a_state();
+  const auto m = gs::analysis::elastic_moduli(snap, options(false, true));
+  gs::MaterialParams mat;
+  mat.young_modulus = kE;
+  mat.poisson_ratio = kNu;
+  gs::ProbeOptions po;
+  po.axes = {2};
+  const auto d = gs::probe_moduli(snap, mat, po);
+  std::printf("[ info ] probe %lld steps (%lld %lld %lld) %.1f s; C13 %.5g / %.5g  C23 %.5g / %.5g  C33 %.5g / %.5g\n",
+              static_cast<long long>(d.steps), static_cast<long long>(d.relaxation_steps.at(0)),
+              static_cast<long long>(d.relaxation_steps.at(1)), static_cast<long long>(d.relaxation_steps.at(2)),
+              d.seconds, d.c[0][2], m.stiffness[0][2], d.c[1][2], m.stiffness[1][2], d.c[2][2], m.stiffness[2][2]);
+  EXPECT_TRUE(d.converged);
+  for (int b = 0; b < 3; ++b) EXPECT_NEAR(d.c[b][2], m.stiffness[b][2], 2e-3 * m.c33) << "C" << b + 1 << "3";
+}
+
+}  // namespace

@@ -1,0 +1,97 @@
+#include "testing_samples.hpp"
+
+#include <cmath>
+#include <string>
+
+#include <filesystem>
+#include <stdexcept>
+
+#include "grainstate/io.hpp"
+#include "grainstate/run.hpp"
+#include "grainstate/scene.hpp"
+
+namespace gs::testing {
+
+std::vector<Contact> brute_force_contacts(const State& s, double young, double poisson) {
+  const auto& p = s.particles;
+  const auto& L = s.cell.length;
+  const double e_star = young / (2 * (1 - poisson * poisson));
+  std::vector<Contact> out;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = i + 1; j < p.size(); ++j) {
+      Vec3d r;
+      double d2 = 0;
+      for (int a = 0; a < 3; ++a) {
+        r[a] = p.position[j][a] - p.position[i][a];
+        r[a] -= L[a] * std::round(r[a] / L[a]);
+        d2 += r[a] * r[a];
+      }
+      const double h = p.radius[i] + p.radius[j] - std::sqrt(d2);
+      if (h <= 0) continue;
+      Contact c;
+      c.i = static_cast<int>(i);
+      c.j = static_cast<int>(j);
+      c.overlap = h;
+      c.branch = r;
+      const double rs = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+      c.normal_force = 4.0 / 3.0 * e_star * std::sqrt(rs) * std::pow(h, 1.5);
+      out.push_back(c);
+    }
+  return out;
+}
+
+Snapshot lattice_snapshot(Lattice lattice, int cells, double d, double a, double density, double young,
+                          double poisson) {
+  std::vector<Vec3d> basis;
+  double edge = d;  // cubic lattice constant
+  if (lattice == Lattice::SimpleCubic) {
+    basis = {{0, 0, 0}};
+  } else {
+    edge = d * std::sqrt(2.0);
+    basis = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+  }
+  Snapshot s;
+  auto& p = s.state.particles;
+  const double mass = density * M_PI * a * a * a / 6;
+  for (int x = 0; x < cells; ++x)
+    for (int y = 0; y < cells; ++y)
+      for (int z = 0; z < cells; ++z)
+        for (const auto& b : basis) {
+          p.id.push_back(static_cast<std::int64_t>(p.id.size()));
+          p.position.push_back({(x + b[0] + 0.25) * edge, (y + b[1] + 0.25) * edge, (z + b[2] + 0.25) * edge});
+          p.velocity.push_back({0, 0, 0});
+          p.radius.push_back(a / 2);
+          p.mass.push_back(mass);
+        }
+  s.state.cell.length = {cells * edge, cells * edge, cells * edge};
+  s.contacts = brute_force_contacts(s.state, young, poisson);
+  s.force.assign(p.size(), {0, 0, 0});
+  return s;
+}
+
+// ctest runs every test in its own process: the state is kept in the build tree (written atomically, so
+// tests running side by side at worst make it twice) and remade when missing or unreadable.
+const Snapshot& small_a_state() {
+  static const Snapshot snap = [] {
+    const std::string dir = std::string(GRAINSTATE_BINARY_DIR) + "/testdata";
+    const std::string path = dir + "/A300_seed3.h5";
+    if (std::filesystem::exists(path)) {
+      try {
+        return read_state(path);
+      } catch (const IoError&) {
+      }
+    }
+    auto scene = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml",
+                            {"sample.particles=300", "sample.seed=3"});
+    RunOptions opt;
+    opt.progress = false;
+    const auto r = run_scene(scene, opt);
+    if (!r.equilibrium) throw std::runtime_error("small_a_state: no equilibrium");
+    std::filesystem::create_directories(dir);
+    write_state(path, r.final, {scene.source_text, r.summary.dump(), scene.stages.back().name});
+    return r.final;
+  }();
+  return snap;
+}
+
+}  // namespace gs::testing
