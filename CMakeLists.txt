@@ -53,6 +53,21 @@ add_library(gs_analysis
 target_include_directories(gs_analysis PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/analysis
                                               ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 target_link_libraries(gs_analysis PUBLIC Eigen3::Eigen)
+# CHOLMOD (SuiteSparse) factorises the stiffness matrix supernodally, ~20x faster than Eigen's simplicial
+# LDL^T on 4000-bead networks with rotations; optional (Debian: libsuitesparse-dev, no CMake config).
+option(GRAINSTATE_CHOLMOD "use SuiteSparse CHOLMOD for the stiffness matrix when found" ON)
+if(GRAINSTATE_CHOLMOD)
+  find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse)
+  find_library(CHOLMOD_LIBRARY cholmod)
+  if(CHOLMOD_INCLUDE_DIR AND CHOLMOD_LIBRARY)
+    message(STATUS "grainstate: CHOLMOD ${CHOLMOD_LIBRARY}")
+    target_include_directories(gs_analysis PRIVATE ${CHOLMOD_INCLUDE_DIR})
+    target_link_libraries(gs_analysis PRIVATE ${CHOLMOD_LIBRARY})
+    target_compile_definitions(gs_analysis PRIVATE GS_HAVE_CHOLMOD)
+  else()
+    message(STATUS "grainstate: CHOLMOD not found, the stiffness matrix uses Eigen's SimplicialLDLT")
+  endif()
+endif()
 target_compile_options(gs_analysis PRIVATE ${GS_WARN})
 
 # ---- application: scenes, run loop, IO at the edges, CLI --------------------------------------
@@ -61,6 +76,7 @@ add_library(gs_app
   src/initial.cpp
   src/run.cpp
   src/probe.cpp
+  src/report.cpp
   src/io_hdf5.cpp
   src/io_vtk.cpp
   src/io_text.cpp)

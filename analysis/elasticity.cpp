@@ -3,6 +3,9 @@
 #include <Eigen/Dense>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
+#ifdef GS_HAVE_CHOLMOD
+#include <Eigen/CholmodSupport>
+#endif
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -152,18 +155,34 @@ ElasticModuli elastic_moduli(const Snapshot& s, const StiffnessOptions& opt) {
 
   Eigen::Matrix<double, 6, 6> C = Hee;
   if (nq > 0) {
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(Hqq);
-    if (ldlt.info() != Eigen::Success)
-      throw std::runtime_error("elastic_moduli: the stiffness matrix could not be factorised");
-    const Eigen::VectorXd D = ldlt.vectorD();
-    int small = 0;
-    for (int q = 0; q < nq; ++q) {
-      if (D(q) < -1e-8 * mean_diag) ++out.negative_pivots;
-      else if (D(q) < 1e-8 * mean_diag) ++small;
+    Eigen::MatrixXd X;
+    bool solved = false;
+#ifdef GS_HAVE_CHOLMOD
+    {  // supernodal Cholesky: fails (not positive definite) when prestress destabilises the network
+      Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> llt(Hqq);
+      if (llt.info() == Eigen::Success) {
+        X = llt.solve(-Hqe);
+        solved = llt.info() == Eigen::Success;
+        out.solver = "cholmod-supernodal-llt";
+        out.mechanisms = -1;  // not counted by this factorisation
+      }
     }
-    out.mechanisms = std::max(0, small - 3);
-    const Eigen::MatrixXd X = ldlt.solve(-Hqe);
-    if (ldlt.info() != Eigen::Success) throw std::runtime_error("elastic_moduli: the solve failed");
+#endif
+    if (!solved) {
+      Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(Hqq);
+      if (ldlt.info() != Eigen::Success)
+        throw std::runtime_error("elastic_moduli: the stiffness matrix could not be factorised");
+      const Eigen::VectorXd D = ldlt.vectorD();
+      int small = 0;
+      for (int q = 0; q < nq; ++q) {
+        if (D(q) < -1e-8 * mean_diag) ++out.negative_pivots;
+        else if (D(q) < 1e-8 * mean_diag) ++small;
+      }
+      out.mechanisms = std::max(0, small - 3);
+      X = ldlt.solve(-Hqe);
+      if (ldlt.info() != Eigen::Success) throw std::runtime_error("elastic_moduli: the solve failed");
+      out.solver = "eigen-simplicial-ldlt";
+    }
     C += Hqe.transpose() * X;
   }
   C = (0.5 / V) * (C + C.transpose()).eval();

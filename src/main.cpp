@@ -1,6 +1,7 @@
 // grainstate command line:
 //   grainstate run SCENE --out DIR [--set KEY=VALUE]... [--backend B] [--threads N] [--resume CKPT] [--quiet]
-//   grainstate analyze STATE.h5
+//   grainstate analyze STATE.h5 [--friction MU] [--q6-cutoff X] [--q6-bond X] [--q6-bonds N]
+//   grainstate moduli STATE.h5 [--tangential auto|on|off] [--prestress] [--sliding stick|free] [--probe]
 //   grainstate backends
 // Exit codes: 0 success, 1 bad input (scene, options, files), 2 the run failed (blow-up), 3 internal error.
 #include <CLI/CLI.hpp>
@@ -13,6 +14,8 @@
 #include <iostream>
 
 #include "grainstate/io.hpp"
+#include "grainstate/probe.hpp"
+#include "grainstate/report.hpp"
 #include "grainstate/run.hpp"
 #include "grainstate/scene.hpp"
 
@@ -25,6 +28,29 @@ std::string kokkos_threads_flag(int n) {
 #else
   return "--kokkos-threads=" + std::to_string(n);
 #endif
+}
+
+// The material and friction of the run that wrote a state: from its scene text and summary.
+struct StateMaterial {
+  gs::MaterialParams material;
+  bool frictional_state = false;
+};
+StateMaterial state_material(const gs::StateFileInfo& info, const std::string& path, double friction_override) {
+  StateMaterial s;
+  if (!info.scene_toml.empty()) {
+    const auto scene = gs::parse_scene(info.scene_toml, path + " (scene stored in the state)");
+    s.material = {scene.material.young_modulus, scene.material.poisson_ratio, scene.material.damping_ratio,
+                  scene.material.friction};
+  }
+  double mu = friction_override;
+  if (mu < 0) {  // the friction in force at the end of the run that wrote the state
+    mu = s.material.friction;
+    const auto params = nlohmann::json::parse(info.parameters, nullptr, false);
+    if (!params.is_discarded() && params.contains("friction")) mu = params["friction"].get<double>();
+  }
+  s.material.friction = mu;
+  s.frictional_state = mu > 0;
+  return s;
 }
 
 }  // namespace
@@ -60,6 +86,32 @@ int main(int argc, char** argv) {
   double analyze_friction = -1;
   analyze->add_option("--friction", analyze_friction,
                       "friction coefficient deciding the rattler rule (default: from the state's scene)");
+  gs::analysis::OrderOptions order_opt;
+  analyze->add_option("--q6-cutoff", order_opt.cutoff, "bond length for q6, in mean diameters")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  analyze->add_option("--q6-bond", order_opt.bond_threshold, "normalised q6 product making a bond solid-like")
+      ->capture_default_str();
+  analyze->add_option("--q6-bonds", order_opt.min_solid_bonds, "solid-like bonds making a particle crystalline")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+
+  auto* moduli = app.add_subcommand("moduli", "elastic moduli of an equilibrium state from its stiffness matrix (JSON)");
+  std::string moduli_path, tangential = "auto", sliding = "stick";
+  bool prestress = false, probe = false;
+  double moduli_friction = -1;
+  moduli->add_option("state", moduli_path, "state file (state.h5)")->required();
+  moduli->add_option("--tangential", tangential,
+                     "tangential stiffness K_T and rotations: auto (when the state is frictional), on (also for "
+                     "frictionless states, as the letter does for A), off (central forces only)")
+      ->check(CLI::IsMember({"auto", "on", "off"}))->capture_default_str();
+  moduli->add_flag("--prestress", prestress, "include the geometric (prestress) terms of the normal forces");
+  moduli->add_option("--sliding", sliding,
+                     "contacts at the Coulomb limit: stick (elastic, as for small reversible increments) or free "
+                     "(no tangential stiffness)")
+      ->check(CLI::IsMember({"stick", "free"}))->capture_default_str();
+  moduli->add_option("--friction", moduli_friction, "friction deciding the rattler rule (default: from the state)");
+  moduli->add_flag("--probe", probe,
+                   "also probe C_ab (a, b <= 3) with the dynamic engine (+-1e-6 axial strains, re-equilibrated); "
+                   "includes prestress, so compare with --prestress");
 
   auto* backends = app.add_subcommand("backends", "list the Kokkos backends this build can run");
 
@@ -85,17 +137,47 @@ int main(int argc, char** argv) {
     if (*analyze) {
       gs::StateFileInfo info;
       const auto snap = gs::read_state(state_path, &info);
-      double mu = analyze_friction;
-      if (mu < 0) {  // the friction in force at the end of the run that wrote the state
-        mu = 0;
-        const auto params = nlohmann::json::parse(info.parameters, nullptr, false);
-        if (!params.is_discarded() && params.contains("friction")) mu = params["friction"].get<double>();
-      }
+      const double mu = state_material(info, state_path, analyze_friction).material.friction;
       const auto m = gs::analysis::measure(snap, gs::backbone_min_contacts(mu));
       auto j = gs::measurements_json(m);
       j["state"] = state_path;
       j["step"] = snap.state.step;
       j["time"] = snap.state.time;
+      j["fabric"] = gs::fabric_json(gs::analysis::fabric(snap, m.backbone));
+      j["force_histogram"] = gs::histogram_json(gs::analysis::force_histogram(snap, m.backbone));
+      j["bond_order"] = gs::order_json(gs::analysis::bond_order(snap.state, order_opt), order_opt);
+      std::cout << j.dump(2) << "\n";
+      return 0;
+    }
+    if (*moduli) {
+      gs::StateFileInfo info;
+      const auto snap = gs::read_state(moduli_path, &info);
+      const auto sm = state_material(info, moduli_path, moduli_friction);
+      gs::analysis::StiffnessOptions so;
+      so.young_modulus = sm.material.young_modulus;
+      so.poisson_ratio = sm.material.poisson_ratio;
+      so.tangential = tangential == "on" || (tangential == "auto" && sm.frictional_state);
+      so.prestress = prestress;
+      so.sliding = sliding == "free" ? gs::analysis::StiffnessOptions::Sliding::Free
+                                     : gs::analysis::StiffnessOptions::Sliding::Stick;
+      so.min_contacts = gs::backbone_min_contacts(sm.material.friction);
+      const auto m = gs::analysis::elastic_moduli(snap, so);
+      auto j = gs::moduli_json(m, so);
+      const auto meas = gs::analysis::measure(snap, so.min_contacts);
+      j["state"] = moduli_path;
+      j["pressure"] = meas.pressure;
+      j["phi"] = meas.solid_fraction;
+      j["z_star"] = meas.backbone.z_star;
+      j["rattler_fraction"] = meas.backbone.rattler_fraction;
+      if (probe) {
+        gs::MaterialParams pm = sm.material;
+        // a frictionless state probed with tangential stiffness: friction too large to slide
+        if (so.tangential && !sm.frictional_state) pm.friction = 1e3;
+        if (!so.tangential) pm.friction = 0;
+        const auto d = gs::probe_moduli(snap, pm, gs::ProbeOptions{});
+        j["probe"] = {{"c", d.c}, {"converged", d.converged}, {"steps", d.steps}, {"seconds", d.seconds},
+                      {"note", "c[b][a] = d sigma_b / d eps_a from the dynamic engine, prestress included"}};
+      }
       std::cout << j.dump(2) << "\n";
       return 0;
     }

@@ -130,3 +130,56 @@ TEST(Elasticity, MatrixAgreesWithDynamicProbing) {
 }
 
 }  // namespace
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// Runs the CLI; returns its exit code, stdout in `out` and stderr in `err`.
+int cli(const std::string& args, std::string* out, std::string* err) {
+  const fs::path o = fs::temp_directory_path() / "gs_moduli_out.txt", e = fs::temp_directory_path() / "gs_moduli_err.txt";
+  const int rc = std::system((std::string(GRAINSTATE_CLI) + " " + args + " > " + o.string() + " 2> " + e.string()).c_str());
+  std::ifstream fo(o), fe(e);
+  out->assign(std::istreambuf_iterator<char>(fo), {});
+  err->assign(std::istreambuf_iterator<char>(fe), {});
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+TEST(ModuliCli, PrintsTheModuliAndTheStructure) {
+  const std::string state = gs::testing::small_a_state_path();
+  std::string out, err;
+  ASSERT_EQ(cli("--threads 1 moduli " + state, &out, &err), 0) << err;
+  const auto j = nlohmann::json::parse(out);
+  for (const char* k : {"bulk_modulus", "shear_modulus", "c11", "c33", "v_p", "v_s", "bulk_voigt", "bulk_reuss",
+                        "shear_voigt", "stiffness", "solver", "options"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_FALSE(j["options"]["tangential"].get<bool>()) << "auto: a frictionless state has no K_T";
+  const auto m = gs::analysis::elastic_moduli(gs::testing::small_a_state(), options(false, false));
+  EXPECT_NEAR(j["bulk_modulus"].get<double>(), m.bulk_modulus, 1e-9 * m.bulk_modulus);
+  ASSERT_EQ(cli("--threads 1 moduli " + state + " --tangential on --prestress --sliding free", &out, &err), 0) << err;
+  const auto t = nlohmann::json::parse(out);
+  EXPECT_TRUE(t["options"]["tangential"].get<bool>());
+  EXPECT_TRUE(t["options"]["prestress"].get<bool>());
+  EXPECT_GT(t["shear_modulus"].get<double>(), 5 * j["shear_modulus"].get<double>());
+
+  ASSERT_EQ(cli("--threads 1 analyze " + state, &out, &err), 0) << err;
+  const auto a = nlohmann::json::parse(out);
+  EXPECT_TRUE(a["fabric"].contains("chi"));
+  EXPECT_TRUE(a["bond_order"].contains("crystalline_fraction"));
+  EXPECT_EQ(a["force_histogram"]["counts"].size(), 60u);
+}
+
+TEST(ModuliCli, BadInputIsNamed) {
+  std::string out, err;
+  EXPECT_EQ(cli("moduli /nonexistent/state.h5", &out, &err), 1);
+  EXPECT_NE(err.find("/nonexistent/state.h5"), std::string::npos) << err;
+  EXPECT_NE(cli("moduli " + gs::testing::small_a_state_path() + " --sliding sometimes", &out, &err), 0);
+  EXPECT_NE(err.find("sometimes"), std::string::npos) << err;
+}
+
+}  // namespace

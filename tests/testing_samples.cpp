@@ -71,6 +71,11 @@ Snapshot lattice_snapshot(Lattice lattice, int cells, double d, double a, double
 
 // ctest runs every test in its own process: the state is kept in the build tree (written atomically, so
 // tests running side by side at worst make it twice) and remade when missing or unreadable.
+std::string small_a_state_path() {
+  small_a_state();
+  return std::string(GRAINSTATE_BINARY_DIR) + "/testdata/A300_seed3.h5";
+}
+
 const Snapshot& small_a_state() {
   static const Snapshot snap = [] {
     const std::string dir = std::string(GRAINSTATE_BINARY_DIR) + "/testdata";

@@ -14,7 +14,7 @@ KOKKOS_PREFIX="$DEPS/kokkos-openmp"
 say() { echo "[provision] $*" >&2; }
 
 PKGS=(build-essential cmake ninja-build pkg-config
-      libeigen3-dev libhdf5-dev hdf5-tools libvtk9-dev
+      libeigen3-dev libsuitesparse-dev libopenblas0-pthread libhdf5-dev hdf5-tools libvtk9-dev
       libgtest-dev libgmock-dev libbenchmark-dev
       libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
       python3-matplotlib python3-h5py python3-numpy)

@@ -13,7 +13,9 @@
 // unknowns at fixed e (one sparse LDL^T factorisation, six right-hand sides) gives W = V/2 e.C.e.
 // Rattlers (backbone rule) are removed; the remaining zero modes (the three rigid translations of the
 // periodic sample, and any local mechanism) are handled by a regularisation 1e-10 x mean diagonal: they do
-// not couple to the strain (translations exactly), so the moduli do not depend on it; mechanisms are counted.
+// not couple to the strain (translations exactly), so the moduli do not depend on it. The factorisation is
+// CHOLMOD's supernodal Cholesky when built with it; if that fails (an unstable, indefinite matrix) or CHOLMOD
+// is absent, Eigen's simplicial LDL^T, whose pivots count negative modes and mechanisms.
 #include <array>
 #include <string>
 
@@ -45,8 +47,11 @@ struct ElasticModuli {
   double v_p = 0, v_s = 0;                     // m/s: sqrt((B + 4G/3)/rho_p), sqrt(G/rho_p)
   int particles = 0, backbone_particles = 0, contacts = 0, sliding_free = 0;
   int unknowns = 0;
-  int mechanisms = 0;     // pivots below 1e-8 x mean diagonal beyond the 3 rigid translations
+  int mechanisms = 0;     // LDL^T pivots below 1e-8 x mean diagonal beyond the 3 rigid translations
+                          // (-1: not counted, the Cholesky factorisation succeeded)
   int negative_pivots = 0;  // > 0: the network is unstable under its prestress
+  std::string solver;     // cholmod-supernodal-llt | eigen-simplicial-ldlt (fallback, and when
+                          // CHOLMOD is absent or the matrix is not positive definite)
   double seconds = 0;     // assembly + factorisation + solve
 };
 
