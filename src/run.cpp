@@ -7,6 +7,8 @@
 #include <cmath>
 #include <filesystem>
 
+#include "grainstate/analysis/elasticity.hpp"
+#include "grainstate/analysis/fabric.hpp"
 #include "grainstate/initial.hpp"
 #include "grainstate/io.hpp"
 
@@ -43,6 +45,10 @@ const std::vector<std::string> kLogColumns = {
     "step", "time", "dt", "phi", "pressure", "sxx", "syy", "szz", "syz", "sxz", "sxy", "lx", "ly", "lz",
     "kinetic_energy", "elastic_energy", "dissipated_energy", "max_force_ratio", "contacts", "max_overlap_ratio",
     "rebuilds"};
+
+const std::vector<std::string> kTriaxialColumns = {
+    "level", "s3_over_s1", "sigma1", "sigma2", "sigma3", "eps1", "eps2", "eps3", "eps_v", "phi", "z_star",
+    "rattler_fraction", "chi", "chi_force", "c11", "c33", "c33_over_c11", "bulk_modulus", "shear_modulus", "steps"};
 
 }  // namespace
 
@@ -144,17 +150,30 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
 
   RunResult result;
   std::int64_t last_log = -1, last_vtk = 0, last_checkpoint = engine->report().step;
+  int triaxial_level = 0;                          // triaxial stage: level being equilibrated
+  std::array<double, 3> triaxial_l0{};             // cell at its start
+  nlohmann::json triaxial_rows = nlohmann::json::array();
   if (resuming && !resume_pos.progress.empty()) {
     const auto pj = nlohmann::json::parse(resume_pos.progress);
     last_log = pj.at("last_log");
     last_vtk = pj.at("last_vtk");
     for (const auto& f : pj.at("frames")) frames.push_back({f.at(0), f.at(1), f.at(2)});
+    if (pj.contains("triaxial_level")) {
+      triaxial_level = pj.at("triaxial_level");
+      triaxial_l0 = pj.at("triaxial_l0");
+      triaxial_rows = pj.at("triaxial_rows");
+    }
   }
   // A checkpoint: the engine, plus where the loop stands (stage, its first step, output bookkeeping).
   auto write_checkpoint_now = [&](std::size_t stage, std::int64_t stage_first) {
     if (!write) return;
     nlohmann::json pj = {{"last_log", last_log}, {"last_vtk", last_vtk}, {"frames", nlohmann::json::array()}};
     for (const auto& f : frames) pj["frames"].push_back({f.particles, f.contacts, f.time});
+    if (scene.stages[stage].type == "triaxial") {
+      pj["triaxial_level"] = triaxial_level;
+      pj["triaxial_l0"] = triaxial_l0;
+      pj["triaxial_rows"] = triaxial_rows;
+    }
     write_checkpoint(opt.out_dir + "/checkpoint.h5", engine->checkpoint(), engine->snapshot(),
                      {scene.source_text, "{}", scene.stages[stage].name},
                      {static_cast<int>(stage), stage_first, pj.dump()});
@@ -215,13 +234,123 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   };
 
   nlohmann::json stage_json = nlohmann::json::array();
-  auto compress_control = [&](double P) {
+  // Stress control of the three axes; the strain-rate cap refers to the mean target.
+  auto stress_control = [&](const std::array<double, 3>& sigma) {
     CellControl cc;
-    for (auto& ax : cc.axis) ax = {AxisControl::Mode::Stress, P};
+    for (int a = 0; a < 3; ++a) cc.axis[a] = {AxisControl::Mode::Stress, sigma[a]};
+    const double P = (sigma[0] + sigma[1] + sigma[2]) / 3.0;
     cc.mass = ec.cell.mass;
     cc.damping = num.cell_damping;
     cc.max_strain_rate = num.max_inertia_number * std::sqrt(sc.d_mean * P / sc.m_mean);
     return cc;
+  };
+
+  // Steps until equilibrium (Agnolin-Roux) under stress control to `sigma`, or until step `last`.
+  auto equilibrate = [&](const StageParams& stage, const std::array<double, 3>& sigma, std::size_t k,
+                         std::int64_t first, std::int64_t last) {
+    while (engine->report().step < last) {
+      const auto& r = engine->advance(std::min<std::int64_t>(eq.check_interval, last - engine->report().step));
+      // Only the controlled components: an orthorhombic cell cannot relax shear stresses, which a finite
+      // random packing carries at the level of its fluctuations (reported, not tested).
+      bool stress_ok = true;
+      for (int a = 0; a < 3; ++a)
+        stress_ok = stress_ok && std::fabs(r.stress[a] - sigma[a]) <= eq.stress_tolerance * target;
+      const double force_ratio = r.max_force / (sc.d_mean * sc.d_mean * target);
+      const double torque_ratio = r.max_torque / (sc.d_mean * sc.d_mean * sc.d_mean * target);
+      const bool force_ok = force_ratio <= eq.force_tolerance && torque_ratio <= eq.force_tolerance;
+      // free-flying rattlers carry no force and do not count
+      const bool kinetic_ok = r.contacts > 0 && r.loaded_kinetic_energy <= eq.kinetic_tolerance * r.elastic_energy;
+      const bool done = stress_ok && force_ok && kinetic_ok;
+      after_steps(stage, r, done, k, first);
+      if (done) return true;
+    }
+    return false;
+  };
+
+  // Triaxial compression at constant mean stress P: level n has sigma_3 = P (1 + n step), sigma_1 = sigma_2 =
+  // P (1 - n step / 2), each equilibrated within max_steps; the stage ends at the first level that is not
+  // (or beyond max_ratio). One row of DIR/triaxial.csv per equilibrated level.
+  auto run_triaxial = [&](const StageParams& stage, std::size_t k, std::int64_t first, bool resumed,
+                          nlohmann::json& sj) {
+    const double P = stage.pressure;
+    target = P;
+    if (!resumed) {
+      triaxial_level = 0;
+      triaxial_l0 = engine->report().length;
+      triaxial_rows = nlohmann::json::array();
+    }
+    std::unique_ptr<CsvLog> csv;
+    if (write)
+      csv = std::make_unique<CsvLog>(opt.out_dir + "/triaxial.csv", kTriaxialColumns, resumed);
+    double sustained = 0, failed = 0;
+    for (const auto& row : triaxial_rows) sustained = row.at(1).get<double>();
+    bool ok = true;
+    EngineCheckpoint last_ok;  // the last equilibrated level: the stage ends there
+    std::array<double, 3> last_sigma{P, P, P};
+    for (;; ++triaxial_level) {
+      const double x = stage.stress_step * triaxial_level;
+      const std::array<double, 3> sigma = {P * (1 - x / 2), P * (1 - x / 2), P * (1 + x)};
+      const double ratio = sigma[2] / sigma[0];
+      if (ratio > stage.max_ratio * (1 + 1e-12)) break;
+      ec.cell = stress_control(sigma);
+      engine->set_cell_control(ec.cell);
+      const std::int64_t level_first = engine->report().step;
+      if (!equilibrate(stage, sigma, k, first, level_first + stage.max_steps)) {
+        failed = ratio;
+        ok = false;
+        if (opt.progress)
+          fmt::print(stderr, "[{}] sigma3/sigma1 = {:.4f}: no equilibrium within {} steps; the largest sustained "
+                     "ratio is {:.4f}{}\n", stage.name, ratio, stage.max_steps, sustained,
+                     triaxial_rows.empty() ? "" : " (the stage ends in that level's state)");
+        if (!last_ok.state.particles.id.empty()) {
+          ec.cell = stress_control(last_sigma);
+          engine = make_engine(last_ok, ec);
+        }
+        break;
+      }
+      last_ok = engine->checkpoint();
+      last_sigma = sigma;
+      const Snapshot snap = engine->snapshot();
+      const auto m = analysis::measure(snap, backbone_min_contacts(mat.friction));
+      const auto fab = analysis::fabric(snap, m.backbone);
+      double c11 = 0, c33 = 0, bulk = 0, shear = 0;
+      if (stage.moduli) {
+        analysis::StiffnessOptions so;
+        so.young_modulus = scene.material.young_modulus;
+        so.poisson_ratio = scene.material.poisson_ratio;
+        so.tangential = mat.friction > 0;
+        so.min_contacts = backbone_min_contacts(mat.friction);
+        const auto em = analysis::elastic_moduli(snap, so);
+        c11 = 0.5 * (em.stiffness[0][0] + em.stiffness[1][1]);
+        c33 = em.c33;
+        bulk = em.bulk_modulus;
+        shear = em.shear_modulus;
+      }
+      const auto& r = engine->report();
+      std::array<double, 3> eps{};
+      for (int a = 0; a < 3; ++a) eps[a] = (triaxial_l0[a] - r.length[a]) / triaxial_l0[a];
+      const std::vector<double> row = {static_cast<double>(triaxial_level), ratio, m.stress[0][0], m.stress[1][1],
+                                       m.stress[2][2], eps[0], eps[1], eps[2], eps[0] + eps[1] + eps[2],
+                                       m.solid_fraction, m.backbone.z_star, m.backbone.rattler_fraction, fab.chi,
+                                       fab.chi_force, c11, c33, c33 > 0 ? c33 / c11 : 0.0, bulk, shear,
+                                       static_cast<double>(r.step - level_first)};
+      if (csv) {
+        csv->row(row);
+        csv->flush();
+      }
+      triaxial_rows.push_back(row);
+      sustained = ratio;
+      if (opt.progress)
+        fmt::print(stderr, "[{}] sigma3/sigma1 = {:.4f} in equilibrium after {} steps: eps3 {:.3e}  phi {:.5f}  "
+                   "z* {:.3f}  chi {:.4f}  C33/C11 {:.4f}\n", stage.name, ratio, r.step - level_first, eps[2],
+                   m.solid_fraction, m.backbone.z_star, fab.chi, c33 > 0 ? c33 / c11 : 0.0);
+    }
+    sj["largest_sustained_ratio"] = sustained;
+    sj["failed_ratio"] = failed;
+    sj["levels"] = triaxial_rows.size();
+    sj["columns"] = kTriaxialColumns;
+    sj["rows"] = triaxial_rows;
+    return ok || !last_ok.state.particles.id.empty();
   };
   std::size_t last_stage = 0;
   std::int64_t last_stage_first = engine->report().step;
@@ -232,9 +361,9 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
     if (stage.friction) mat.friction = *stage.friction;
     if (stage.damping_ratio) mat.damping_ratio = *stage.damping_ratio;
     if (k < k0) {  // done before the checkpoint: replay only what later stages inherit
-      if (stage.type == "compress") {
+      if (stage.type == "compress" || stage.type == "triaxial") {
         target = stage.pressure;
-        ec.cell = compress_control(target);
+        ec.cell = stress_control({target, target, target});
       }
       continue;
     }
@@ -297,38 +426,22 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
       engine->set_material(mat);
       engine->set_cell_control(ec.cell);
       sr.steps = engine->report().step - shake_first;
+    } else if (stage.type == "triaxial") {
+      sr.equilibrium = run_triaxial(stage, k, first, resumed_here, sj);
+      sr.steps = engine->report().step - first;
     } else {  // compress
       target = stage.pressure;
-      ec.cell = compress_control(target);
+      ec.cell = stress_control({target, target, target});
       engine->set_cell_control(ec.cell);
       if (!resumed_here)
         engine->set_time_step(stable_time_step(scene, initial.particles, target, engine->report().max_contact_frequency));
-      while (engine->report().step - first < stage.max_steps) {
-        const std::int64_t left = stage.max_steps - (engine->report().step - first);
-        const auto& r = engine->advance(std::min<std::int64_t>(eq.check_interval, left));
-        // ---- equilibrium (Agnolin-Roux) ------------------------------------------------------
-        // Only the controlled components: an orthorhombic cell cannot relax shear stresses, which a finite
-        // random packing carries at the level of its fluctuations (reported, not tested).
-        bool stress_ok = true;
-        for (int a = 0; a < 3; ++a)
-          stress_ok = stress_ok && std::fabs(r.stress[a] - target) <= eq.stress_tolerance * target;
-        const double force_ratio = r.max_force / (sc.d_mean * sc.d_mean * target);
-        const double torque_ratio = r.max_torque / (sc.d_mean * sc.d_mean * sc.d_mean * target);
-        const bool force_ok = force_ratio <= eq.force_tolerance && torque_ratio <= eq.force_tolerance;
-        // free-flying rattlers carry no force and do not count
-        const bool kinetic_ok = r.contacts > 0 && r.loaded_kinetic_energy <= eq.kinetic_tolerance * r.elastic_energy;
-        const bool done = stress_ok && force_ok && kinetic_ok;
-        after_steps(stage, r, done, k, first);
-        if (done) {
-          sr.equilibrium = true;
-          break;
-        }
-      }
+      sr.equilibrium = equilibrate(stage, {target, target, target}, k, first, first + stage.max_steps);
       sr.steps = engine->report().step - first;
     }
     sr.wall_seconds = seconds_since(t_stage);
     if (opt.progress) {
-      const char* what = stage.type == "dilate" ? "dilated"
+      const char* what = stage.type == "dilate"     ? "dilated"
+                         : stage.type == "triaxial" ? "triaxial loading ended"
                          : sr.equilibrium       ? (stage.type == "shake" ? "collision target reached" : "equilibrium reached")
                                                 : "step budget (max_steps) exhausted WITHOUT reaching its goal";
       fmt::print(stderr, "[{}] {} after {} steps ({:.1f} s)\n", stage.name, what, sr.steps, sr.wall_seconds);
@@ -336,7 +449,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
     sj["steps"] = sr.steps;
     sj["equilibrium"] = sr.equilibrium;
     sj["wall_seconds"] = sr.wall_seconds;
-    if (stage.save_state || stage.type == "compress") {
+    if (stage.save_state || stage.type == "compress" || stage.type == "triaxial") {
       const Snapshot snap = engine->snapshot();
       const auto m = analysis::measure(snap, backbone_min_contacts(mat.friction));
       const auto mj = measurements_json(m);

@@ -267,9 +267,14 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
       t.get("factor", st.factor);
       t.get("collisions_per_particle", st.collisions_per_particle);
       t.get("velocity", st.velocity);
+      t.get("stress_step", st.stress_step);
+      t.get("max_ratio", st.max_ratio);
+      t.get("moduli", st.moduli);
       t.finish();
-      require(st.type == "compress" || st.type == "dilate" || st.type == "shake", t, "type",
-              "must be \"compress\", \"dilate\" or \"shake\"");
+      require(st.type == "compress" || st.type == "dilate" || st.type == "shake" || st.type == "triaxial", t,
+              "type", "must be \"compress\", \"dilate\", \"shake\" or \"triaxial\"");
+      require(st.stress_step > 0 && st.stress_step < 0.5, t, "stress_step", "must lie in (0, 0.5)");
+      require(st.max_ratio > 1, t, "max_ratio", "must exceed 1");
       require(st.pressure > 0, t, "pressure", "must be positive (Pa)");
       for (double p : sweep) require(p > 0, t, "pressure", "values must be positive (Pa)");
       require(sweep.empty() || st.type == "compress", t, "pressure", "may be a list only for compress stages");

@@ -166,3 +166,55 @@ TEST(Restart, StateFileSeedsANewScene) {
   EXPECT_TRUE(b.summary["frictional"].get<bool>());
   fs::remove_all(root);
 }
+
+#include <sstream>
+
+#include "testing_samples.hpp"
+
+// Triaxial compression of a small A sample at constant P, levels of 0.02 P up to sigma3/sigma1 = 1.1: the
+// sample shortens along 3 and widens along 1 and 2, the force-weighted fabric turns towards axis 3, C33 > C11,
+// Phi stays put. Then with a step budget too small to equilibrate a level: the loading stops there and the
+// run ends in the last level that did equilibrate.
+TEST(Triaxial, FrictionlessSampleUnderDeviatoricLoad) {
+  const fs::path out = fs::temp_directory_path() / "gs_triaxial";
+  fs::remove_all(out);
+  const std::string from = "sample.from=\"" + gs::testing::small_a_state_path() + "\"";
+  const std::string toml = std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/triaxial_A.toml";
+  auto scene = gs::load_scene(toml, {from, "stages.0.max_steps=1", "stages.1.max_ratio=1.1"});
+  gs::RunOptions opt;
+  opt.progress = false;
+  opt.out_dir = out.string();
+  const auto r = gs::run_scene(scene, opt);
+  const auto& st = r.summary["stages"][1];
+  const auto& rows = st["rows"];
+  ASSERT_EQ(rows.size(), 4u) << st.dump();  // 1, 1.03, 1.06, 1.09
+  EXPECT_NEAR(st["largest_sustained_ratio"].get<double>(), 1.0928, 1e-4);
+  EXPECT_EQ(st["failed_ratio"].get<double>(), 0.0);
+  // columns: level s3_over_s1 sigma1 sigma2 sigma3 eps1 eps2 eps3 eps_v phi z_star x0 chi chi_force c11 c33 ...
+  const auto& last = rows.back();
+  EXPECT_GT(last[7].get<double>(), 0.0) << "eps3: shortened along 3";
+  EXPECT_LT(last[5].get<double>(), 0.0) << "eps1: widened along 1";
+  for (std::size_t k = 1; k < rows.size(); ++k)
+    EXPECT_GT(rows[k][13].get<double>(), rows[k - 1][13].get<double>()) << "chi_force grows with the deviator";
+  EXPECT_GT(last[16].get<double>(), 1.05) << "C33 / C11";
+  EXPECT_NEAR(last[9].get<double>(), rows[0][9].get<double>(), 0.005) << "Phi stays put";
+  const auto& s = r.measurements.stress;
+  EXPECT_NEAR(s[2][2] / s[0][0], 1.0928, 2e-3);
+  EXPECT_NEAR(r.measurements.pressure, 1e4, 2);
+  std::ifstream csv(out / "triaxial.csv");
+  std::string line;
+  int lines = 0;
+  while (std::getline(csv, line)) ++lines;
+  EXPECT_EQ(lines, 5);
+
+  auto starved = gs::load_scene(toml, {from, "stages.0.max_steps=1", "stages.1.stress_step=0.1",
+                                       "stages.1.max_steps=2000", "stages.1.moduli=false"});
+  const auto f = gs::run_scene(starved, opt);
+  const auto& fs1 = f.summary["stages"][1];
+  EXPECT_EQ(fs1["rows"].size(), 1u);
+  EXPECT_DOUBLE_EQ(fs1["largest_sustained_ratio"].get<double>(), 1.0);
+  EXPECT_NEAR(fs1["failed_ratio"].get<double>(), 1.1 / 0.95, 1e-12);
+  const auto& fsig = f.measurements.stress;
+  EXPECT_NEAR(fsig[2][2] / fsig[0][0], 1.0, 1e-3) << "ends in the isotropic level, not mid-flow";
+  fs::remove_all(out);
+}

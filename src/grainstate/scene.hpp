@@ -60,6 +60,9 @@ struct StageParams {
   double factor = 1.005;          // dilate: scale all coordinates and the cell by this factor
   double collisions_per_particle = 50;  // shake: stop after this many collisions per particle on average
   double velocity = 0.1;          // shake: RMS random velocity per component (m/s)
+  double stress_step = 0.02;      // triaxial: sigma_3 rises by this fraction of P per level (sigma_1 = sigma_2 fall by half)
+  double max_ratio = 3.0;         // triaxial: last level at or below this sigma_3 / sigma_1
+  bool moduli = true;             // triaxial: stiffness-matrix moduli (C11, C33) at every level
 };
 
 struct OutputParams {
