@@ -18,6 +18,8 @@ PKGS=(build-essential cmake ninja-build pkg-config
       libgtest-dev libgmock-dev libbenchmark-dev
       libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
       python3-matplotlib python3-h5py python3-numpy)
+# ParaView (for vis/paraview_state.py) is large: only on request
+if [ "${GRAINSTATE_PARAVIEW:-0}" = 1 ]; then PKGS+=(paraview xvfb xauth); fi
 
 missing_pkgs() {
   local p
