@@ -79,7 +79,8 @@ add_library(gs_app
   src/report.cpp
   src/io_hdf5.cpp
   src/io_vtk.cpp
-  src/io_text.cpp)
+  src/io_text.cpp
+  src/io_lammps.cpp)
 target_include_directories(gs_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(gs_app PUBLIC gs_kernels gs_analysis tomlplusplus::tomlplusplus fmt::fmt
                                     nlohmann_json::nlohmann_json PRIVATE ${HDF5_C_LIBRARIES})

@@ -2,6 +2,7 @@
 //   grainstate run SCENE --out DIR [--set KEY=VALUE]... [--backend B] [--threads N] [--resume CKPT] [--quiet]
 //   grainstate analyze STATE.h5 [--friction MU] [--q6-cutoff X] [--q6-bond X] [--q6-bonds N]
 //   grainstate moduli STATE.h5 [--tangential auto|on|off] [--prestress] [--sliding stick|free] [--probe]
+//   grainstate export-lammps STATE.h5 OUT.data
 //   grainstate backends
 // Exit codes: 0 success, 1 bad input (scene, options, files), 2 the run failed (blow-up), 3 internal error.
 #include <CLI/CLI.hpp>
@@ -113,6 +114,11 @@ int main(int argc, char** argv) {
                    "also probe C_ab (a, b <= 3) with the dynamic engine (+-1e-6 axial strains, re-equilibrated); "
                    "includes prestress, so compare with --prestress");
 
+  auto* export_lammps = app.add_subcommand("export-lammps", "write a state as a LAMMPS data file (atom_style sphere)");
+  std::string export_in, export_out;
+  export_lammps->add_option("state", export_in, "state file (state.h5)")->required();
+  export_lammps->add_option("data", export_out, "LAMMPS data file to write")->required();
+
   auto* backends = app.add_subcommand("backends", "list the Kokkos backends this build can run");
 
   try {
@@ -147,6 +153,11 @@ int main(int argc, char** argv) {
       j["force_histogram"] = gs::histogram_json(gs::analysis::force_histogram(snap, m.backbone));
       j["bond_order"] = gs::order_json(gs::analysis::bond_order(snap.state, order_opt), order_opt);
       std::cout << j.dump(2) << "\n";
+      return 0;
+    }
+    if (*export_lammps) {
+      gs::write_lammps_data(export_out, gs::read_state(export_in));
+      fmt::print("wrote {} ({})\n", export_out, "atom_style sphere; read_data it in LAMMPS");
       return 0;
     }
     if (*moduli) {

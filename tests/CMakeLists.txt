@@ -9,6 +9,7 @@ add_executable(grainstate_tests
   test_friction.cpp
   test_elasticity.cpp
   test_structure.cpp
+  test_lammps.cpp
   testing_samples.cpp)
 target_link_libraries(grainstate_tests PRIVATE gs_app GTest::gtest)
 include(GoogleTest)
@@ -17,6 +18,10 @@ target_compile_definitions(grainstate_tests PRIVATE GRAINSTATE_CLI="$<TARGET_FIL
                                                     GRAINSTATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                     GRAINSTATE_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(grainstate_tests grainstate)
+find_program(GRAINSTATE_LMP_EXECUTABLE lmp)
+if(GRAINSTATE_LMP_EXECUTABLE)
+  target_compile_definitions(grainstate_tests PRIVATE GRAINSTATE_LMP="${GRAINSTATE_LMP_EXECUTABLE}")
+endif()
 # The backend-invariance checks again with a single OpenMP thread (the discovered tests use two).
 add_test(NAME BackendInvariance.OneThread COMMAND grainstate_tests --gtest_filter=*MatchesSerialToRoundOff*)
 set_tests_properties(BackendInvariance.OneThread PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")

@@ -17,9 +17,8 @@ PKGS=(build-essential cmake ninja-build pkg-config
       libeigen3-dev libsuitesparse-dev libopenblas0-pthread libhdf5-dev hdf5-tools libvtk9-dev
       libgtest-dev libgmock-dev libbenchmark-dev
       libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
-      python3-matplotlib python3-h5py python3-numpy)
-# ParaView (for vis/paraview_state.py) is large: only on request
-if [ "${GRAINSTATE_PARAVIEW:-0}" = 1 ]; then PKGS+=(paraview xvfb xauth); fi
+      python3-matplotlib python3-h5py python3-numpy
+      lammps openmpi-bin)
 
 missing_pkgs() {
   local p

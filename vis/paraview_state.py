@@ -7,9 +7,11 @@ Batch (PNG):  GRAINSTATE_RUN=out/A GRAINSTATE_PNG=out/A/view.png pvbatch vis/par
               (without a display: xvfb-run -a pvbatch ..., or pvbatch --force-offscreen-rendering)
 
 Reads RUN/particles.pvd and RUN/contacts.pvd (written by `grainstate run`; arrays: radius, coordination,
-rattler, velocity, force on points; normal_force, overlap, force_carrying on contact lines). ParaView is a
-Debian package (`paraview`), not installed by tools/provision.sh (it is large); GRAINSTATE_PARAVIEW=1 bash
-tools/provision.sh adds it.
+rattler, velocity, force on points; normal_force, overlap, force_carrying on contact lines). ParaView is not
+installed by tools/provision.sh: on Debian 12 its Python module (`python3-paraview`) conflicts with
+`libvtk9-dev`, which the build needs. Use ParaView on a workstation (the .pvd/.vtu/.vtp files are portable),
+or install `paraview python3-paraview xvfb` after building (apt removes libvtk9-dev; reinstall it to build
+again). Checked with Debian's ParaView 5.11.0 under xvfb-run.
 """
 import os
 import sys

@@ -46,6 +46,10 @@ VtkFrame write_vtk_frame(const std::string& dir, const std::string& stem, int in
                          const analysis::Measurements& m);
 void write_pvd(const std::string& path, const std::vector<VtkFrame>& frames, bool contacts);
 
+// LAMMPS data file (atom_style sphere: id type diameter density x y z; Velocities with angular velocities),
+// atom ids 1..N in index order. Contact history is not part of the format. Refuses a deforming cell.
+void write_lammps_data(const std::string& path, const Snapshot& s);
+
 // Atomic text write.
 void write_text_file(const std::string& path, const std::string& text);
 
