@@ -2,6 +2,10 @@
 // particle, for 4k, 32k and 256k beads, on the serial backend (1 thread) and OpenMP (all threads).
 //
 //   build/bin/bench_dense_steps [--steps N] [--sizes 4096,32768,262144] [--backends serial,openmp] [--friction MU]
+//                               [--lammps DIR]
+//
+// --lammps DIR also writes each size's packing as DIR/packing_<N>.data (LAMMPS atom_style sphere), so that
+// bench/lammps_side_by_side.sh times LAMMPS on the identical configuration.
 //
 // The packing: a 16^3 simple-cubic lattice (spacing 1.6 d, jitter 0.2 d) compressed at constant strain
 // rate to Phi = 0.645 over 40000 steps of 2e-8 s and relaxed 2000 steps (the LAMMPS anchor's protocol,
@@ -16,6 +20,7 @@
 #include <sstream>
 
 #include "grainstate/initial.hpp"
+#include "grainstate/io.hpp"
 #include "grainstate/kernels/engine.hpp"
 
 namespace {
@@ -102,11 +107,13 @@ int main(int argc, char** argv) {
   Kokkos::ScopeGuard guard(argc, argv);
   long steps = 1000;
   std::vector<std::string> sizes = {"4096", "32768", "262144"}, backends = gs::available_backends();
+  std::string lammps_dir;
   for (int i = 1; i + 1 < argc; ++i) {
     if (!std::strcmp(argv[i], "--steps")) steps = std::atol(argv[++i]);
     else if (!std::strcmp(argv[i], "--sizes")) sizes = split(argv[++i]);
     else if (!std::strcmp(argv[i], "--backends")) backends = split(argv[++i]);
     else if (!std::strcmp(argv[i], "--friction")) g_friction = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--lammps")) lammps_dir = argv[++i];
   }
   fmt::print(stderr, "preparing the dense 4096-bead packing (42000 steps)...\n");
   const double mu = g_friction;
@@ -119,6 +126,11 @@ int main(int argc, char** argv) {
   for (const auto& sz : sizes) {
     const int m = static_cast<int>(std::lround(std::cbrt(std::stod(sz) / base.particles.size())));
     const auto st = tile(base, std::max(1, m));
+    if (!lammps_dir.empty()) {
+      gs::Snapshot snap;
+      snap.state = st;
+      gs::write_lammps_data(fmt::format("{}/packing_{}.data", lammps_dir, st.particles.size()), snap);
+    }
     for (const auto& b : backends) {
       auto e = gs::make_engine(st, base_config(b));
       e->advance(20);  // warm-up
