@@ -158,7 +158,8 @@ ElasticModuli elastic_moduli(const Snapshot& s, const StiffnessOptions& opt) {
     Eigen::MatrixXd X;
     bool solved = false;
 #ifdef GS_HAVE_CHOLMOD
-    {  // supernodal Cholesky: fails (not positive definite) when prestress destabilises the network
+    if (opt.solver == StiffnessOptions::Solver::Auto) {
+      // supernodal Cholesky: fails (not positive definite) when prestress destabilises the network
       Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> llt(Hqq);
       if (llt.info() == Eigen::Success) {
         X = llt.solve(-Hqe);

@@ -73,7 +73,17 @@ TEST(Elasticity, FaceCentredCubicCrystalIsExact) {
   EXPECT_NEAR(m.density, rho, 1e-12 * rho);
   EXPECT_NEAR(m.v_p, std::sqrt((B + 4 * G / 3) / rho), 1e-9 * m.v_p);
   EXPECT_NEAR(m.v_s, std::sqrt(G / rho), 1e-9 * m.v_s);
-  EXPECT_EQ(m.mechanisms, 0);
+  // the LDL^T path gives the same tensor and counts no mechanism in the FCC network; simple cubic with
+  // central forces is floppy in shear (every lattice plane can slide)
+  auto o = options(false, false);
+  o.solver = StiffnessOptions::Solver::SimplicialLDLT;
+  const auto l = gs::analysis::elastic_moduli(snap, o);
+  EXPECT_EQ(l.solver, "eigen-simplicial-ldlt");
+  EXPECT_EQ(l.mechanisms, 0);
+  for (int a = 0; a < 6; ++a)
+    for (int b = 0; b < 6; ++b) EXPECT_NEAR(l.stiffness[a][b], m.stiffness[a][b], 1e-9 * kn / A);
+  const auto sc = gs::testing::lattice_snapshot(gs::testing::Lattice::SimpleCubic, 4, d, kA, kRho, kE, kNu);
+  EXPECT_GT(gs::analysis::elastic_moduli(sc, o).mechanisms, 0);
 }
 
 // A random frictionless packing at 10 kPa (physics.md): B_Reuss <= B <= B_Voigt without prestress terms;

@@ -32,6 +32,8 @@ struct StiffnessOptions {
   Sliding sliding = Sliding::Stick;  // contacts at the Coulomb limit: elastic like the others (small
                                      // increments, unloading), or no tangential stiffness
   int min_contacts = 4;         // backbone rule: 4 frictionless, 2 frictional
+  enum class Solver { Auto, SimplicialLDLT };
+  Solver solver = Solver::Auto;  // Auto: CHOLMOD when built with it; SimplicialLDLT always counts pivots
 };
 
 using Voigt6 = std::array<std::array<double, 6>, 6>;
