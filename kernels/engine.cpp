@@ -109,7 +109,8 @@ class EngineImpl final : public Engine {
   std::size_t scalar_fields(std::vector<double>* io, bool restore = true) {
     std::vector<double*> f = {&report_.time, &report_.dt, &report_.kinetic_energy, &report_.loaded_kinetic_energy,
                               &report_.rotational_energy, &report_.elastic_energy, &report_.dissipated_energy,
-                              &report_.friction_work, &report_.max_force, &report_.max_torque,
+                              &report_.friction_work, &report_.tangential_energy, &report_.stiffness_loss,
+                              &report_.max_force, &report_.max_torque,
                               &report_.max_overlap_ratio, &report_.max_contact_frequency, &report_.affine_modulus,
                               &report_.mean_mobilised_friction};
     for (auto& v : report_.stress) f.push_back(&v);
@@ -392,6 +393,8 @@ class EngineImpl final : public Engine {
       report_.sliding_contacts = static_cast<int>(stats.sum[kSliding]);
       report_.mean_mobilised_friction = stats.sum[kContacts] > 0 ? stats.sum[kMobilised] / stats.sum[kContacts] : 0.0;
       report_.friction_work += stats.sum[kFrictionWork];
+      report_.tangential_energy = stats.sum[kTangentialEnergy];
+      report_.stiffness_loss += stats.sum[kStiffnessLoss];
       report_.collisions += static_cast<std::int64_t>(stats.sum[kNewContacts]);
     }
     Kokkos::Profiling::popRegion();

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "grainstate/analysis/measurements.hpp"
+
 namespace gs {
 namespace {
 
@@ -53,13 +55,8 @@ ProbeResult probe_moduli(const Snapshot& s, const MaterialParams& material, cons
     d_mean += 2.0 * p.radius[i] / static_cast<double>(p.size());
     m_total += p.mass[i];
   }
-  double P = 0;
-  for (const auto& c : s.contacts) {
-    double d = 0;
-    for (double b : c.branch) d += b * b;
-    P += c.normal_force * std::sqrt(d);
-  }
-  P /= 3.0 * s.state.cell.volume();
+  const auto sigma = analysis::stress_tensor(s);
+  const double P = (sigma[0][0] + sigma[1][1] + sigma[2][2]) / 3.0;
   const double f_tol = opt.force_tolerance * d_mean * d_mean * P;
 
   EngineConfig ec;

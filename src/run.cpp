@@ -496,6 +496,11 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   j["frictional"] = engine->frictional();
   j["friction"] = mat.friction;
   j["mean_mobilised_friction"] = r.mean_mobilised_friction;
+  j["energy"] = {{"kinetic", r.kinetic_energy}, {"rotational", r.rotational_energy}, {"normal_elastic", r.elastic_energy},
+                 {"tangential_elastic", r.tangential_energy}, {"viscous_dissipated", r.dissipated_energy},
+                 {"sliding_dissipated", r.friction_work}, {"tangential_stiffness_loss", r.stiffness_loss},
+                 {"note", "J; cumulative terms since the last engine start (a stage that rebuilds it: dilate, "
+                          "shake); the sum is conserved at fixed cell up to O(dt)"}};
   j["stages"] = stage_json;
 
   if (write) {

@@ -307,3 +307,46 @@ TEST_P(SeedBackend, SnapshotContactsSeedTheTangentialHistory) {
 INSTANTIATE_TEST_SUITE_P(Backends, SeedBackend, ::testing::ValuesIn(gs::available_backends()));
 
 }  // namespace
+
+namespace {
+
+// The energy ledger of the frictional engine at fixed cell: kinetic (translation and rotation), normal and
+// tangential elastic energy, viscous and sliding dissipation, and the tangential energy lost as K_T follows
+// the overlap (Elata-Berryman) add up to a constant. The dissipation sums are first-order quadratures, so
+// the residual halves with the time step; the stiffness term is far larger than the residual (it is needed).
+class LedgerBackend : public ::testing::TestWithParam<std::string> {};
+
+double ledger(const gs::StepReport& r) {
+  return r.kinetic_energy + r.rotational_energy + r.elastic_energy + r.tangential_energy + r.dissipated_energy +
+         r.friction_work + r.stiffness_loss;
+}
+
+TEST_P(LedgerBackend, FrictionalEnergyBalanceCloses) {
+  auto s = squeezed(300, 41);
+  for (auto& v : s.particles.velocity)
+    for (double& x : v) x *= 30;  // 0.3 m/s: many collisions, sliding and rolling
+  double drift_at[2] = {0, 0};
+  int run = 0;
+  for (double dt : {2e-8, 1e-8}) {
+    auto c = cfg(GetParam(), 0.3, gs::ContactModel::Auto);
+    c.time_step = dt;
+    for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 0.0};
+    auto e = gs::make_engine(s, c);
+    const double e0 = ledger(e->report());
+    const auto& r = e->advance(static_cast<std::int64_t>(4e-5 / dt));
+    const double drift = std::fabs(ledger(r) - e0) / e0;
+    std::printf("[ info ] dt %.0e: slip %.3g J, stiffness loss %.3g J, viscous %.3g J, tangential %.3g J of %.3g J; "
+                "ledger drift %.2e\n", dt, r.friction_work, r.stiffness_loss, r.dissipated_energy,
+                r.tangential_energy, e0, drift);
+    EXPECT_GT(r.friction_work, 1e-3 * e0) << "the test must slide";
+    EXPECT_GT(r.sliding_contacts, 0);
+    EXPECT_GT(r.stiffness_loss / e0, 3 * drift) << "without the stiffness term the ledger would not close";
+    EXPECT_LT(drift, 5e-3);
+    drift_at[run++] = drift;
+  }
+  EXPECT_LT(drift_at[1], 0.6 * drift_at[0]) << "the residual is a discretisation error: it shrinks with dt";
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, LedgerBackend, ::testing::ValuesIn(gs::available_backends()));
+
+}  // namespace

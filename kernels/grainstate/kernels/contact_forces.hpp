@@ -44,7 +44,7 @@ KOKKOS_INLINE_FUNCTION bool touching_pair(const Cell& cell, const Vectors& x, co
 // Reduced quantities: sums then maxima.
 enum PairSum {
   kSxx, kSyy, kSzz, kSyz, kSxz, kSxy, kElastic, kContacts, kDampingPower,
-  kSliding, kMobilised, kFrictionWork, kStiffnessVirial, kNewContacts, kPairSums
+  kSliding, kMobilised, kFrictionWork, kStiffnessVirial, kNewContacts, kTangentialEnergy, kStiffnessLoss, kPairSums
 };
 enum PairMax { kOverlapRatio, kFrequency2, kPairMaxes };
 using PairStats = SumMax<kPairSums, kPairMaxes>;
@@ -104,6 +104,8 @@ struct PairForces {
         acc.sum[kSliding] += tr.sliding ? 1.0 : 0.0;
         acc.sum[kMobilised] += cap > 0 ? kmath::sqrt(norm2(tr.force)) / cap : 0.0;
         acc.sum[kFrictionWork] += tr.dissipation;
+        acc.sum[kTangentialEnergy] += tr.energy;
+        acc.sum[kStiffnessLoss] += tr.stiffness_loss;
       }
       fi = fi - fj;
       f(j, 0) += fj.x;

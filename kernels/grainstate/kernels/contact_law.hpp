@@ -56,6 +56,9 @@ struct MindlinTangential {
     Vec3 force;         // on j from i, in the tangent plane
     bool sliding;
     double dissipation; // J, frictional work of this step (sliding only)
+    double energy;      // J, |F_T|^2 / (2 K_T) stored at the end of the step
+    double stiffness_loss;  // J, stored energy lost as K_T follows the overlap at fixed (or, Elata-Berryman,
+                            // rescaled) F_T: |F|^2/(2 K_T(h_prev)) - |F'|^2/(2 K_T(h)) >= 0 (the ledger's term)
   };
   // ft: stored force (previous step, old tangent plane); n: current normal (i -> j); du: tangential
   // displacement increment of j relative to i at the contact point; h_prev: overlap at the previous step
@@ -68,17 +71,22 @@ struct MindlinTangential {
     const double f2_new = norm2(ft);
     if (f2_new > 0.0) ft = kmath::sqrt(f2_old / f2_new) * ft;
     if (elata_berryman && h_prev > 0.0 && g.overlap < h_prev) ft = kmath::sqrt(g.overlap / h_prev) * ft;  // Elata-Berryman
-    const Vec3 trial = ft - stiffness(g) * du;
+    const double kt = stiffness(g);
+    double loss = 0.0;
+    if (f2_old > 0.0 && h_prev > 0.0 && kt > 0.0) {
+      const double kt_prev = kt * kmath::sqrt(h_prev / g.overlap);  // K_T ~ sqrt(h)
+      loss = 0.5 * (f2_old / kt_prev - norm2(ft) / kt);
+    }
+    const Vec3 trial = ft - kt * du;
     const double cap = mu * fn;
     const double t2 = norm2(trial);
     if (t2 > cap * cap) {
       const double t = kmath::sqrt(t2);
       const Vec3 capped = (cap / t) * trial;
       // work dissipated by the slip: (|trial| - cap) * cap / K_T (elastic energy not stored)
-      const double kt = stiffness(g);
-      return {capped, true, kt > 0 ? (t - cap) * cap / kt : 0.0};
+      return {capped, true, kt > 0 ? (t - cap) * cap / kt : 0.0, kt > 0 ? 0.5 * cap * cap / kt : 0.0, loss};
     }
-    return {trial, false, 0.0};
+    return {trial, false, 0.0, kt > 0 ? 0.5 * t2 / kt : 0.0, loss};
   }
 };
 

@@ -56,6 +56,10 @@ struct StepReport {
   double loaded_kinetic_energy = 0;  // J, of the particles that touch at least one other (free rattlers excluded)
   double rotational_energy = 0;    // J (frictional engines)
   double friction_work = 0;        // J, cumulative sliding dissipation (frictional engines)
+  double tangential_energy = 0;    // J, stored in the tangential springs, sum |F_T|^2 / (2 K_T)
+  double stiffness_loss = 0;       // J, cumulative: tangential spring energy lost as K_T(h) changes (see
+                                   // MindlinTangential); KE + rotational + elastic + tangential + dissipated +
+                                   // friction_work + stiffness_loss is conserved at fixed cell
   int sliding_contacts = 0;        // contacts at the Coulomb limit
   std::int64_t collisions = 0;     // contacts begun since the engine started (frictional engines)
   double mean_mobilised_friction = 0;  // <|F_T| / (mu F_N)> over contacts
