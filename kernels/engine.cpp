@@ -68,7 +68,7 @@ class EngineImpl final : public Engine {
     rebuild();
     if constexpr (kFriction)
       if (history) seed_history(*history);
-    compute_forces();
+    compute_forces<true>();
     kick(0.0);
   }
 
@@ -200,8 +200,9 @@ class EngineImpl final : public Engine {
   void rebuild_neighbors() override { rebuild(); }
 
   const StepReport& advance(std::int64_t n) override {
+    // the snapshot diagnostics of the pair loop (energies, extremes, counts) on the last step only
     for (std::int64_t k = 0; k < n; ++k) {
-      step();
+      step(k + 1 == n);
       if (!report_.finite) break;
     }
     return report_;
@@ -317,7 +318,7 @@ class EngineImpl final : public Engine {
   }
 
   // Cell dynamics (host scalars only), then the device half kick + drift + remap.
-  void step() {
+  void step(bool full) {
     const double dt = report_.dt;
     const double V = cell_.volume();
     Vec3 Lnew = cell_.L, rate = cell_.rate;
@@ -354,7 +355,8 @@ class EngineImpl final : public Engine {
                             Kokkos::Max<double>(max_d2));
     if constexpr (kFriction) spin_kick(dt);
     if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
-    compute_forces();
+    if (full) compute_forces<true>();
+    else compute_forces<false>();
     kick(dt);
     if constexpr (kFriction) report_.rotational_energy = spin_kick(dt);
     report_.step += 1;
@@ -371,6 +373,7 @@ class EngineImpl final : public Engine {
     return r.sum[0];
   }
 
+  template <bool Full>
   void compute_forces() {
     Kokkos::Profiling::pushRegion("grainstate::contacts");
     Kokkos::deep_copy(particles_.f, 0.0);
@@ -380,7 +383,7 @@ class EngineImpl final : public Engine {
       torque_scatter_.reset();
     }
     PairStats stats;
-    using Kernel = PairForces<Space, Law, Vectors, Scalars, IntView, ScatterForces, History>;
+    using Kernel = PairForces<Space, Law, Vectors, Scalars, IntView, ScatterForces, History, Full>;
     Kokkos::parallel_reduce(kFriction ? "grainstate::contacts::hertz_mindlin" : "grainstate::contacts::hertz",
                             Kokkos::RangePolicy<Space>(0, particles_.size()),
                             Kernel{law_, cell_, particles_.x, particles_.v, particles_.omega, particles_.radius,
@@ -390,21 +393,27 @@ class EngineImpl final : public Engine {
     Kokkos::Experimental::contribute(particles_.f, scatter_);
     if constexpr (kFriction) {
       Kokkos::Experimental::contribute(particles_.torque, torque_scatter_);
-      report_.sliding_contacts = static_cast<int>(stats.sum[kSliding]);
-      report_.mean_mobilised_friction = stats.sum[kContacts] > 0 ? stats.sum[kMobilised] / stats.sum[kContacts] : 0.0;
       report_.friction_work += stats.sum[kFrictionWork];
-      report_.tangential_energy = stats.sum[kTangentialEnergy];
       report_.stiffness_loss += stats.sum[kStiffnessLoss];
       report_.collisions += static_cast<std::int64_t>(stats.sum[kNewContacts]);
+      if constexpr (Full) {
+        report_.sliding_contacts = static_cast<int>(stats.sum[kSliding]);
+        report_.mean_mobilised_friction =
+            stats.sum[kContacts] > 0 ? stats.sum[kMobilised] / stats.sum[kContacts] : 0.0;
+        report_.tangential_energy = stats.sum[kTangentialEnergy];
+      }
     }
     Kokkos::Profiling::popRegion();
     for (int k = 0; k < 6; ++k) contact_virial_[k] = stats.sum[k];
-    report_.elastic_energy = stats.sum[kElastic];
-    report_.affine_modulus = stats.sum[kStiffnessVirial] / (5.0 * cell_.volume());
-    report_.contacts = static_cast<int>(stats.sum[kContacts]);
     report_.dissipated_energy += stats.sum[kDampingPower] * report_.dt;
-    report_.max_overlap_ratio = stats.max[kOverlapRatio] > 0 ? stats.max[kOverlapRatio] : 0.0;
-    report_.max_contact_frequency = stats.max[kFrequency2] > 0 ? std::sqrt(stats.max[kFrequency2]) : 0.0;
+    if constexpr (Full) {
+      // (the cell damping uses affine_modulus between full evaluations: at most one advance() old)
+      report_.elastic_energy = stats.sum[kElastic];
+      report_.affine_modulus = stats.sum[kStiffnessVirial] / (5.0 * cell_.volume());
+      report_.contacts = static_cast<int>(stats.sum[kContacts]);
+      report_.max_overlap_ratio = stats.max[kOverlapRatio] > 0 ? stats.max[kOverlapRatio] : 0.0;
+      report_.max_contact_frequency = stats.max[kFrequency2] > 0 ? std::sqrt(stats.max[kFrequency2]) : 0.0;
+    }
   }
 
   void kick(double dt) {

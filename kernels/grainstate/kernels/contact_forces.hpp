@@ -56,7 +56,12 @@ struct TangentialHistory {
   Kokkos::View<double*, MemSpace> overlap;    // h at the last step (0: not touching)
 };
 
-template <class Space, class Law, class Vectors, class Scalars, class IntView, class Scatter, class History>
+// Full = false: only what every step needs (forces, torques, history, the contact virial for the cell
+// controller, and the cumulative dissipation and collision sums); Full = true adds the snapshot diagnostics
+// (energies, contact count, mobilised friction, extreme overlap and contact frequency, stiffness virial),
+// which the engine evaluates on the last step of each advance() only.
+template <class Space, class Law, class Vectors, class Scalars, class IntView, class Scatter, class History,
+          bool Full>
 struct PairForces {
   Law law;
   Cell cell;
@@ -100,11 +105,13 @@ struct PairForces {
         t(j, 0) -= rj * nxt.x;
         t(j, 1) -= rj * nxt.y;
         t(j, 2) -= rj * nxt.z;
-        const double cap = law.friction.mu * nf.force;
-        acc.sum[kSliding] += tr.sliding ? 1.0 : 0.0;
-        acc.sum[kMobilised] += cap > 0 ? kmath::sqrt(norm2(tr.force)) / cap : 0.0;
         acc.sum[kFrictionWork] += tr.dissipation;
-        acc.sum[kTangentialEnergy] += tr.energy;
+        if constexpr (Full) {
+          const double cap = law.friction.mu * nf.force;
+          acc.sum[kSliding] += tr.sliding ? 1.0 : 0.0;
+          acc.sum[kMobilised] += cap > 0 ? kmath::sqrt(norm2(tr.force)) / cap : 0.0;
+          acc.sum[kTangentialEnergy] += tr.energy;
+        }
         acc.sum[kStiffnessLoss] += tr.stiffness_loss;
       }
       fi = fi - fj;
@@ -119,15 +126,17 @@ struct PairForces {
       acc.sum[kSyz] += 0.5 * (fj.y * d.z + fj.z * d.y);
       acc.sum[kSxz] += 0.5 * (fj.x * d.z + fj.z * d.x);
       acc.sum[kSxy] += 0.5 * (fj.x * d.y + fj.y * d.x);
-      acc.sum[kElastic] += law.normal.energy(p.geometry);
-      acc.sum[kContacts] += 1.0;
       acc.sum[kDampingPower] += (nf.force - nf.elastic) * p.geometry.overlap_rate;
-      acc.sum[kStiffnessVirial] += nf.stiffness * p.distance * p.distance;
-      const double rmin = radius(i) < radius(j) ? radius(i) : radius(j);
-      const double ratio = p.geometry.overlap / (2.0 * rmin);
-      if (ratio > acc.max[kOverlapRatio]) acc.max[kOverlapRatio] = ratio;
-      const double w2 = nf.stiffness / p.geometry.reduced_mass;
-      if (w2 > acc.max[kFrequency2]) acc.max[kFrequency2] = w2;
+      if constexpr (Full) {
+        acc.sum[kElastic] += law.normal.energy(p.geometry);
+        acc.sum[kContacts] += 1.0;
+        acc.sum[kStiffnessVirial] += nf.stiffness * p.distance * p.distance;
+        const double rmin = radius(i) < radius(j) ? radius(i) : radius(j);
+        const double ratio = p.geometry.overlap / (2.0 * rmin);
+        if (ratio > acc.max[kOverlapRatio]) acc.max[kOverlapRatio] = ratio;
+        const double w2 = nf.stiffness / p.geometry.reduced_mass;
+        if (w2 > acc.max[kFrequency2]) acc.max[kFrequency2] = w2;
+      }
     }
     f(i, 0) += fi.x;
     f(i, 1) += fi.y;
