@@ -377,10 +377,10 @@ class EngineImpl final : public Engine {
   void compute_forces() {
     Kokkos::Profiling::pushRegion("grainstate::contacts");
     Kokkos::deep_copy(particles_.f, 0.0);
-    scatter_.reset();
+    scatter_.reset_except(particles_.f);  // non-duplicated (serial, GPU): f itself, zeroed just above
     if constexpr (kFriction) {
       Kokkos::deep_copy(particles_.torque, 0.0);
-      torque_scatter_.reset();
+      torque_scatter_.reset_except(particles_.torque);
     }
     PairStats stats;
     using Kernel = PairForces<Space, Law, Vectors, Scalars, IntView, ScatterForces, History, Full>;
