@@ -90,3 +90,40 @@ TEST(Lammps, ForcesAgreeOnTheFirstStep) {
 }
 
 }  // namespace
+
+namespace {
+
+// The data file: header counts and box, one Atoms line per bead (diameter, density giving the bead's mass),
+// velocities; a deforming cell is refused (LAMMPS velocities would lack the affine flow), nothing written.
+TEST(Lammps, DataFileHoldsTheStateAndRefusesADeformingCell) {
+  const fs::path dir = fs::temp_directory_path() / "gs_lammps_data";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  gs::SampleParams sp;
+  sp.particles = 20;
+  sp.seed = 4;
+  gs::Snapshot snap;
+  snap.state = gs::make_granular_gas(sp);
+  gs::write_lammps_data((dir / "a.data").string(), snap);
+  std::ifstream in(dir / "a.data");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string text = ss.str();
+  EXPECT_NE(text.find("20 atoms"), std::string::npos);
+  EXPECT_NE(text.find("Atoms # sphere"), std::string::npos);
+  EXPECT_NE(text.find("Velocities"), std::string::npos);
+  std::istringstream lines(text.substr(text.find("Atoms # sphere") + 15));
+  long id, type;
+  double d, rho, x, y, z;
+  lines >> id >> type >> d >> rho >> x >> y >> z;
+  const auto& p = snap.state.particles;
+  EXPECT_EQ(id, 1);
+  EXPECT_NEAR(d, 2 * p.radius[0], 1e-15);
+  EXPECT_NEAR(rho * M_PI / 6 * d * d * d, p.mass[0], 1e-12 * p.mass[0]);
+  snap.state.cell.rate = {0, 0, 1.0};
+  EXPECT_THROW(gs::write_lammps_data((dir / "b.data").string(), snap), gs::IoError);
+  EXPECT_FALSE(fs::exists(dir / "b.data"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
