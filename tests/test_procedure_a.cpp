@@ -218,3 +218,23 @@ TEST(Triaxial, FrictionlessSampleUnderDeviatoricLoad) {
   EXPECT_NEAR(fsig[2][2] / fsig[0][0], 1.0, 1e-3) << "ends in the isotropic level, not mid-flow";
   fs::remove_all(out);
 }
+
+// Extreme cases that must run to equilibrium, not blow up: 50 beads (a cell ~4 diameters wide) at 1 kPa
+// (kappa = 1.8e5, the softest contacts of the range), and a very rough material, mu = 1, from a cold gas.
+TEST(ExtremeCases, TinySoftSampleAndHighFrictionReachEquilibrium) {
+  gs::RunOptions opt;
+  opt.progress = false;
+  const auto soft = gs::run_scene(gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml",
+                                                 {"sample.particles=50", "stages.0.pressure=1e3"}),
+                                  opt);
+  EXPECT_TRUE(soft.equilibrium);
+  EXPECT_NEAR(soft.measurements.pressure, 1e3, 1e3 * 2e-4);
+  EXPECT_GE(soft.measurements.backbone.z_star, 5.9);  // isostatic or above, frictionless
+  EXPECT_LT(soft.measurements.max_overlap_ratio, 1e-4);
+  const auto rough = gs::run_scene(gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_D.toml",
+                                                  {"sample.particles=100", "material.friction=1.0"}),
+                                   opt);
+  EXPECT_TRUE(rough.equilibrium);
+  EXPECT_LT(rough.measurements.backbone.z_star, 5.0) << "very rough beads jam loose, with few contacts";
+  EXPECT_LT(rough.measurements.solid_fraction, 0.61);
+}
