@@ -70,12 +70,12 @@ struct MindlinTangential {
     ft = ft - dot(ft, n) * n;
     const double f2_new = norm2(ft);
     if (f2_new > 0.0) ft = kmath::sqrt(f2_old / f2_new) * ft;
-    if (elata_berryman && h_prev > 0.0 && g.overlap < h_prev) ft = kmath::sqrt(g.overlap / h_prev) * ft;  // Elata-Berryman
     const double kt = stiffness(g);
     double loss = 0.0;
-    if (f2_old > 0.0 && h_prev > 0.0 && kt > 0.0) {
-      const double kt_prev = kt * kmath::sqrt(h_prev / g.overlap);  // K_T ~ sqrt(h)
-      loss = 0.5 * (f2_old / kt_prev - norm2(ft) / kt);
+    if (f2_old > 0.0 && h_prev > 0.0) {
+      const double root = kmath::sqrt(g.overlap / h_prev);  // K_T(h) / K_T(h_prev), K_T ~ sqrt(h)
+      if (elata_berryman && g.overlap < h_prev) ft = root * ft;  // Elata-Berryman
+      if (kt > 0.0) loss = 0.5 * (f2_old * root - norm2(ft)) / kt;  // |F|^2/(2 K_prev) - |F'|^2/(2 K)
     }
     const Vec3 trial = ft - kt * du;
     const double cap = mu * fn;
