@@ -350,27 +350,17 @@ class EngineImpl final : public Engine {
 
     double max_d2 = 0;
     Kokkos::parallel_reduce("grainstate::integrate::kick_drift", Kokkos::RangePolicy<Space>(0, particles_.size()),
-                            KickDrift<Vectors, Scalars>{particles_.x, particles_.v, particles_.f, particles_.mass,
-                                                        neighbors_.reduced_at_build(), scale, cell_.L, dt},
+                            KickDrift<Vectors, Scalars, kFriction>{particles_.x, particles_.v, particles_.f,
+                                                                   particles_.mass, neighbors_.reduced_at_build(),
+                                                                   scale, cell_.L, dt, particles_.omega,
+                                                                   particles_.torque, particles_.radius},
                             Kokkos::Max<double>(max_d2));
-    if constexpr (kFriction) spin_kick(dt);
     if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
     if (full) compute_forces<true>();
     else compute_forces<false>();
     kick(dt);
-    if constexpr (kFriction) report_.rotational_energy = spin_kick(dt);
     report_.step += 1;
     report_.time += dt;
-  }
-
-  double spin_kick(double dt) {
-    SumMax<1, 1> r;
-    Kokkos::parallel_reduce("grainstate::integrate::spin_kick", Kokkos::RangePolicy<Space>(0, particles_.size()),
-                            SpinKick<Vectors, Scalars>{particles_.omega, particles_.torque, particles_.mass,
-                                                       particles_.radius, dt},
-                            SumMaxReducer<1, 1>(r));
-    report_.max_torque = r.max[0] > 0 ? std::sqrt(r.max[0]) : 0.0;
-    return r.sum[0];
   }
 
   template <bool Full>
@@ -419,7 +409,8 @@ class EngineImpl final : public Engine {
   void kick(double dt) {
     KickStats stats;
     Kokkos::parallel_reduce("grainstate::integrate::kick", Kokkos::RangePolicy<Space>(0, particles_.size()),
-                            Kick<Vectors, Scalars>{particles_.v, particles_.f, particles_.mass, dt},
+                            Kick<Vectors, Scalars, kFriction>{particles_.v, particles_.f, particles_.mass, dt,
+                                                              particles_.omega, particles_.torque, particles_.radius},
                             SumMaxReducer<kKickSums, kKickMaxes>(stats));
     const double V = cell_.volume();
     double ke = 0;
@@ -428,6 +419,10 @@ class EngineImpl final : public Engine {
     report_.kinetic_energy = ke;
     report_.loaded_kinetic_energy = stats.sum[kLoadedKinetic];
     report_.max_force = std::sqrt(stats.max[kForce2] > 0 ? stats.max[kForce2] : 0.0);
+    if constexpr (kFriction) {
+      report_.rotational_energy = stats.sum[kRotational];
+      report_.max_torque = std::sqrt(stats.max[kTorque2] > 0 ? stats.max[kTorque2] : 0.0);
+    }
     for (int a = 0; a < 3; ++a) {
       report_.length[a] = cell_.L[a];
       report_.rate[a] = cell_.rate[a];

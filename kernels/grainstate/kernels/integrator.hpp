@@ -6,8 +6,21 @@
 
 namespace gs {
 
-// First half kick, drift, affine remap; reduces the largest displacement since the last list build.
+// Half kick of the angular velocities (frictional engines): omega += dt/2 torque / I, I = 0.4 m r^2.
+// Returns the new omega.
 template <class Vectors, class Scalars>
+KOKKOS_INLINE_FUNCTION Vec3 spin_half_kick(const Vectors& omega, const typename Vectors::const_type& torque,
+                                           const Scalars& mass, const Scalars& radius, int i, double dt,
+                                           double& inertia) {
+  inertia = 0.4 * mass(i) * radius(i) * radius(i);
+  const Vec3 w = load3(omega, i) + (0.5 * dt / inertia) * load3(torque, i);
+  store3(omega, i, w);
+  return w;
+}
+
+// First half kick (and, Spin, the angular one), drift, affine remap; reduces the largest displacement since
+// the last list build.
+template <class Vectors, class Scalars, bool Spin>
 struct KickDrift {
   Vectors x, v;
   typename Vectors::const_type f;
@@ -16,8 +29,15 @@ struct KickDrift {
   Vec3 scale;                            // L_new / L_old
   Vec3 L;                                // L_new
   double dt;
+  Vectors omega;                         // Spin only
+  typename Vectors::const_type torque;
+  Scalars radius;
 
   KOKKOS_INLINE_FUNCTION void operator()(int i, double& max_d2) const {
+    if constexpr (Spin) {
+      double inertia;
+      spin_half_kick(omega, torque, mass, radius, i, dt, inertia);
+    }
     const double h = 0.5 * dt / mass(i);
     Vec3 vi = load3(v, i) + h * load3(f, i);
     store3(v, i, vi);
@@ -29,20 +49,30 @@ struct KickDrift {
   }
 };
 
-enum KickSum { kKxx, kKyy, kKzz, kKyz, kKxz, kKxy, kLoadedKinetic, kKickSums };
-enum KickMax { kForce2, kNonFinite, kKickMaxes };
+enum KickSum { kKxx, kKyy, kKzz, kKyz, kKxz, kKxy, kLoadedKinetic, kRotational, kKickSums };
+enum KickMax { kForce2, kNonFinite, kTorque2, kKickMaxes };
 using KickStats = SumMax<kKickSums, kKickMaxes>;
 
-// Second half kick; reduces the kinetic stress (times V), the kinetic energy of particles in contact
-// and the largest net force.
-template <class Vectors, class Scalars>
+// Second half kick (and, Spin, the angular one); reduces the kinetic stress (times V), the kinetic energy
+// of particles in contact, the largest net force and (Spin) the rotational energy and largest torque.
+template <class Vectors, class Scalars, bool Spin>
 struct Kick {
   Vectors v;
   typename Vectors::const_type f;
   Scalars mass;
   double dt;
+  Vectors omega;  // Spin only
+  typename Vectors::const_type torque;
+  Scalars radius;
 
   KOKKOS_INLINE_FUNCTION void operator()(int i, KickStats& acc) const {
+    if constexpr (Spin) {
+      double inertia;
+      const Vec3 w = spin_half_kick(omega, torque, mass, radius, i, dt, inertia);
+      acc.sum[kRotational] += 0.5 * inertia * norm2(w);
+      const double t2 = norm2(load3(torque, i));
+      if (t2 > acc.max[kTorque2]) acc.max[kTorque2] = t2;
+    }
     const double m = mass(i);
     const Vec3 fi = load3(f, i);
     const Vec3 vi = load3(v, i) + (0.5 * dt / m) * fi;
@@ -58,26 +88,6 @@ struct Kick {
     if (f2 > 0.0) acc.sum[kLoadedKinetic] += 0.5 * m * norm2(vi);
     if (f2 > acc.max[kForce2]) acc.max[kForce2] = f2;
     if (!(kmath::isfinite(f2) && kmath::isfinite(norm2(vi)))) acc.max[kNonFinite] = 1.0;
-  }
-};
-
-// Half kick of the angular velocities (frictional engines only): omega += dt/2 torque / I, I = 0.4 m r^2;
-// reduces the rotational kinetic energy and the largest net torque.
-template <class Vectors, class Scalars>
-struct SpinKick {
-  Vectors omega;
-  typename Vectors::const_type torque;
-  Scalars mass, radius;
-  double dt;
-
-  KOKKOS_INLINE_FUNCTION void operator()(int i, SumMax<1, 1>& acc) const {
-    const double inertia = 0.4 * mass(i) * radius(i) * radius(i);
-    const Vec3 t = load3(torque, i);
-    const Vec3 w = load3(omega, i) + (0.5 * dt / inertia) * t;
-    store3(omega, i, w);
-    acc.sum[0] += 0.5 * inertia * norm2(w);
-    const double t2 = norm2(t);
-    if (t2 > acc.max[0]) acc.max[0] = t2;
   }
 };
 
