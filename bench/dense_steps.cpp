@@ -2,10 +2,11 @@
 // particle, for 4k, 32k and 256k beads, on the serial backend (1 thread) and OpenMP (all threads).
 //
 //   build/bin/bench_dense_steps [--steps N] [--sizes 4096,32768,262144] [--backends serial,openmp] [--friction MU]
-//                               [--lammps DIR]
+//                               [--lammps DIR] [--sort N]
 //
 // --lammps DIR also writes each size's packing as DIR/packing_<N>.data (LAMMPS atom_style sphere), so that
-// bench/lammps_side_by_side.sh times LAMMPS on the identical configuration.
+// bench/lammps_side_by_side.sh times LAMMPS on the identical configuration. --sort N reorders the
+// particles spatially every N list builds (EngineConfig::sort_interval).
 //
 // The packing: a 16^3 simple-cubic lattice (spacing 1.6 d, jitter 0.2 d) compressed at constant strain
 // rate to Phi = 0.645 over 40000 steps of 2e-8 s and relaxed 2000 steps (the LAMMPS anchor's protocol,
@@ -28,11 +29,13 @@ namespace {
 constexpr double kD = 1e-3, kRho = 2500, kDt = 2e-8;
 
 double g_friction = 0.0;  // --friction MU: time the Hertz-Mindlin engine instead
+int g_sort = 0;           // --sort N: spatial sort every N list builds
 
 gs::EngineConfig base_config(const std::string& backend) {
   gs::EngineConfig c;
   c.backend = backend;
   c.material.friction = g_friction;
+  c.sort_interval = g_sort;
   c.skin = 0.1 * kD;
   c.time_step = kDt;
   c.material.damping_ratio = 0.5;
@@ -114,6 +117,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--backends")) backends = split(argv[++i]);
     else if (!std::strcmp(argv[i], "--friction")) g_friction = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--lammps")) lammps_dir = argv[++i];
+    else if (!std::strcmp(argv[i], "--sort")) g_sort = std::atoi(argv[++i]);
   }
   fmt::print(stderr, "preparing the dense 4096-bead packing (42000 steps)...\n");
   const double mu = g_friction;

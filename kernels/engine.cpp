@@ -263,12 +263,17 @@ class EngineImpl final : public Engine {
       }
       const History old = history_;
       neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
+      const IntView perm = sort_due() ? sort_particles() : IntView();
       const int slots = static_cast<int>(neighbors_.neighbors.extent(0));
       history_.force = Kokkos::View<double* [3], memory_space>("gs::history::force", slots);
       history_.overlap = Kokkos::View<double*, memory_space>("gs::history::overlap", slots);
-      if (old_offsets.extent(0) > 0) carry_history(old, old_offsets, old_neighbors);
+      if (old_offsets.extent(0) > 0) {
+        if (perm.extent(0) > 0) carry_history_permuted(old, old_offsets, old_neighbors, perm);
+        else carry_history(old, old_offsets, old_neighbors);
+      }
     } else {
       neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
+      if (sort_due()) sort_particles();
     }
     neighbor_seconds_ += t.seconds();
     report_.rebuilds = neighbors_.builds;
@@ -296,6 +301,45 @@ class EngineImpl final : public Engine {
     }
     Kokkos::deep_copy(history_.force, hf);
     Kokkos::deep_copy(history_.overlap, ho);
+  }
+
+  bool sort_due() const { return config_.sort_interval > 0 && neighbors_.builds % config_.sort_interval == 0; }
+
+  // Reorders the particles in the bin order of the list just built, then builds the list again in the new
+  // indices; returns the permutation (new i = old perm(i)).
+  IntView sort_particles() {
+    IntView perm("gs::sort::perm", particles_.size());
+    Kokkos::deep_copy(perm, Kokkos::subview(neighbors_.bin_order(), std::make_pair(0, particles_.size())));
+    particles_.permute(perm);
+    --neighbors_.builds;  // one logical rebuild
+    neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
+    return perm;
+  }
+
+  // History carry-over across a sort: new pair (i, j) was old pair (perm(i), perm(j)), stored under the smaller
+  // old index; when that was j's, the stored force (on the partner from the owner) changes sign.
+  void carry_history_permuted(const History& old, const IntView& oo, const IntView& on, const IntView& perm) {
+    const History now = history_;
+    const auto no = neighbors_.offsets;
+    const auto nn = neighbors_.neighbors;
+    Kokkos::parallel_for("grainstate::history::carry_sorted", Kokkos::RangePolicy<Space>(0, particles_.size()),
+                         KOKKOS_LAMBDA(int i) {
+                           for (int k = no(i); k < no(i + 1); ++k) {
+                             const int a = perm(i), b = perm(nn(k));
+                             const int owner = a < b ? a : b, partner = a < b ? b : a;
+                             const double sign = a < b ? 1.0 : -1.0;
+                             int lo = oo(owner), hi = oo(owner + 1);  // rows are sorted by partner
+                             while (lo < hi) {
+                               const int mid = (lo + hi) / 2;
+                               if (on(mid) < partner) lo = mid + 1;
+                               else hi = mid;
+                             }
+                             if (lo < oo(owner + 1) && on(lo) == partner) {
+                               for (int c = 0; c < 3; ++c) now.force(k, c) = sign * old.force(lo, c);
+                               now.overlap(k) = old.overlap(lo);
+                             }
+                           }
+                         });
   }
 
   void carry_history(const History& old, const IntView& oo, const IntView& on) {

@@ -121,6 +121,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   ec.material = mat;
   ec.model = frictional ? ContactModel::Frictional : ContactModel::Frictionless;
   ec.skin = num.skin * 2.0 * sc.r_max;
+  ec.sort_interval = num.sort_interval;
   ec.backend = opt.backend.empty() ? num.backend : opt.backend;
   ec.cell.mass = num.cell_mass_factor * sc.m_total;
   ec.cell.damping = num.cell_damping;

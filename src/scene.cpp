@@ -191,6 +191,7 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
     t.get("cell_damping", n.cell_damping);
     t.get("max_inertia_number", n.max_inertia_number);
     t.get("max_overlap", n.max_overlap);
+    t.get("sort_interval", n.sort_interval);
     t.get("backend", n.backend);
     t.finish();
     require(n.time_step_factor > 0 && n.time_step_factor <= 2, t, "time_step_factor",
@@ -200,6 +201,7 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
     require(n.cell_damping >= 0, t, "cell_damping", "must be non-negative");
     require(n.max_inertia_number > 0, t, "max_inertia_number", "must be positive");
     require(n.max_overlap > 0 && n.max_overlap < 1, t, "max_overlap", "must lie in (0, 1)");
+    require(n.sort_interval >= 0, t, "sort_interval", "must be non-negative (0: never sort)");
   }
   {
     Table t(section("equilibrium"), "equilibrium", origin);

@@ -350,3 +350,46 @@ TEST_P(LedgerBackend, FrictionalEnergyBalanceCloses) {
 INSTANTIATE_TEST_SUITE_P(Backends, LedgerBackend, ::testing::ValuesIn(gs::available_backends()));
 
 }  // namespace
+
+namespace {
+
+// Spatial sorting at every list build reorders the particles (ids follow them) and carries the tangential
+// history with them, flipping its sign where a pair's owner changes: the trajectory is the unsorted one up
+// to round-off (the summation order changes), frictionless and frictional.
+class SortBackend : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SortBackend, SortingKeepsTheTrajectory) {
+  for (double mu : {0.0, 0.3}) {
+    const auto s = squeezed(300, 43);
+    auto c = cfg(GetParam(), mu, gs::ContactModel::Auto);
+    auto plain = gs::make_engine(s, c);
+    c.sort_interval = 1;
+    auto sorted = gs::make_engine(s, c);
+    plain->advance(300);
+    sorted->advance(300);
+    ASSERT_GT(sorted->report().rebuilds, 2) << "the test must cross rebuilds";
+    const auto a = plain->state(), b = sorted->state();
+    std::map<std::int64_t, std::size_t> at;
+    for (std::size_t i = 0; i < b.particles.size(); ++i) at[b.particles.id[i]] = i;
+    int moved = 0;
+    double dx = 0;
+    for (std::size_t i = 0; i < a.particles.size(); ++i) {
+      const std::size_t k = at.at(a.particles.id[i]);
+      moved += k != i;
+      for (int d = 0; d < 3; ++d) {
+        double r = a.particles.position[i][d] - b.particles.position[k][d];
+        r -= a.cell.length[d] * std::round(r / a.cell.length[d]);
+        dx = std::max(dx, std::fabs(r));
+        if (mu > 0) EXPECT_NEAR(a.particles.angular_velocity[i][d], b.particles.angular_velocity[k][d], 1e-6);
+      }
+    }
+    EXPECT_GT(moved, 100) << "the sort must reorder";
+    EXPECT_LT(dx, 1e-12) << "mu " << mu;
+    const double p = std::fabs(plain->report().pressure());
+    for (int k = 0; k < 6; ++k) EXPECT_NEAR(sorted->report().stress[k], plain->report().stress[k], 1e-8 * p) << k;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, SortBackend, ::testing::ValuesIn(gs::available_backends()));
+
+}  // namespace

@@ -91,6 +91,8 @@ class NeighborList {
     return 2.0 * max_displacement + strain * cutoff >= skin;
   }
   const Kokkos::View<double* [3], memory_space>& reduced_at_build() const { return s_build_; }
+  // After a build: particle indices ordered by bin (and by index within a bin) — a spatial order.
+  const IntView& bin_order() const { return bin_items_; }
   const Vec3& lengths_at_build() const { return L_build_; }
 
   // Wraps x into the cell, bins it, and lists every pair closer than `cutoff`.

@@ -1,4 +1,5 @@
 #pragma once
+#include <type_traits>
 // The one owner of particle data on the device: a struct of Views. Kernels take the Views they need,
 // never this struct.
 #include <cstdint>
@@ -26,6 +27,35 @@ struct ParticleViews {
         id("gs::id", n) {}
 
   bool rotations() const { return omega.extent(0) > 0; }
+
+  // Reorders the particles: new i = old perm(i) (a spatial sort). Forces and torques are not carried: the
+  // engine sorts only between the drift and the next force evaluation, which recomputes them.
+  template <class IntView>
+  void permute(const IntView& perm) {
+    using Range = Kokkos::RangePolicy<Space>;
+    const int n = size();
+    auto permute_vectors = [&](Vectors& a, const char* label) {
+      Vectors out(std::string(label), n);
+      const Vectors in = a;
+      Kokkos::parallel_for("grainstate::sort::vectors", Range(0, n), KOKKOS_LAMBDA(int i) {
+        for (int c = 0; c < 3; ++c) out(i, c) = in(perm(i), c);
+      });
+      a = out;
+    };
+    auto permute_scalars = [&](auto& a, const char* label) {
+      using V = std::decay_t<decltype(a)>;
+      V out(std::string(label), n);
+      const V in = a;
+      Kokkos::parallel_for("grainstate::sort::scalars", Range(0, n), KOKKOS_LAMBDA(int i) { out(i) = in(perm(i)); });
+      a = out;
+    };
+    permute_vectors(x, "gs::x");
+    permute_vectors(v, "gs::v");
+    if (rotations()) permute_vectors(omega, "gs::omega");
+    permute_scalars(radius, "gs::radius");
+    permute_scalars(mass, "gs::mass");
+    permute_scalars(id, "gs::id");
+  }
 
   void upload(const ParticleData& p, bool with_rotations) {
     const int n = static_cast<int>(p.size());
