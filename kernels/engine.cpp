@@ -303,7 +303,11 @@ class EngineImpl final : public Engine {
     Kokkos::deep_copy(history_.overlap, ho);
   }
 
-  bool sort_due() const { return config_.sort_interval > 0 && neighbors_.builds % config_.sort_interval == 0; }
+  // Never at the first build: until then particle indices are the caller's, in which a state's contact list
+  // seeds the history and snapshots of the starting configuration are read.
+  bool sort_due() const {
+    return config_.sort_interval > 0 && neighbors_.builds > 1 && neighbors_.builds % config_.sort_interval == 0;
+  }
 
   // Reorders the particles in the bin order of the list just built, then builds the list again in the new
   // indices; returns the permutation (new i = old perm(i)).

@@ -270,9 +270,12 @@ namespace {
 class SeedBackend : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(SeedBackend, SnapshotContactsSeedTheTangentialHistory) {
+ for (int sort : {0, 1}) {  // a sorting engine must not reorder before the history is seeded in the state's indices
+  SCOPED_TRACE("sort_interval " + std::to_string(sort));
   const auto s = squeezed(300, 37);
   auto c = cfg(GetParam(), 0.3, gs::ContactModel::Auto);
   c.material.damping_ratio = 0.0;  // normal forces (and so the Coulomb caps) independent of velocities
+  c.sort_interval = sort;
   auto a = gs::make_engine(s, c);
   a->advance(300);
   auto snap = a->snapshot();
@@ -302,6 +305,7 @@ TEST_P(SeedBackend, SnapshotContactsSeedTheTangentialHistory) {
   const int ab[6][2] = {{0, 0}, {1, 1}, {2, 2}, {1, 2}, {0, 2}, {0, 1}};
   for (int k = 0; k < 6; ++k)
     EXPECT_NEAR(seeded->report().stress[k], expect[ab[k][0]][ab[k][1]], 1e-9 * p) << "component " << k;
+ }
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, SeedBackend, ::testing::ValuesIn(gs::available_backends()));

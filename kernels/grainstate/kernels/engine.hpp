@@ -45,7 +45,7 @@ struct EngineConfig {
   CellControl cell;
   double skin = 0.0;       // m, Verlet skin
   double time_step = 0.0;  // s
-  int sort_interval = 0;   // reorder particles by bin every this many list builds (0: never), for locality
+  int sort_interval = 0;   // reorder particles by bin every this many list builds (0: never; never the first)
   std::string backend = "default";  // serial | openmp | cuda | default
 };
 
