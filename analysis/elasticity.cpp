@@ -60,12 +60,15 @@ double shear_of(const Voigt6& c) {
 }
 
 ElasticModuli elastic_moduli(const Snapshot& s, const StiffnessOptions& opt) {
+  return elastic_moduli(s, opt, measure(s, opt.min_contacts));
+}
+
+ElasticModuli elastic_moduli(const Snapshot& s, const StiffnessOptions& opt, const Measurements& meas) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto& p = s.state.particles;
   const int n = static_cast<int>(p.size());
   if (n == 0) throw std::invalid_argument("elastic_moduli: the state has no particles");
   const double V = s.state.cell.volume();
-  const Measurements meas = measure(s, opt.min_contacts);
   const Backbone& bb = meas.backbone;
 
   ElasticModuli out;

@@ -172,9 +172,9 @@ int main(int argc, char** argv) {
       so.sliding = sliding == "free" ? gs::analysis::StiffnessOptions::Sliding::Free
                                      : gs::analysis::StiffnessOptions::Sliding::Stick;
       so.min_contacts = gs::backbone_min_contacts(sm.material.friction);
-      const auto m = gs::analysis::elastic_moduli(snap, so);
-      auto j = gs::moduli_json(m, so);
       const auto meas = gs::analysis::measure(snap, so.min_contacts);
+      const auto m = gs::analysis::elastic_moduli(snap, so, meas);
+      auto j = gs::moduli_json(m, so);
       j["state"] = moduli_path;
       j["pressure"] = meas.pressure;
       j["phi"] = meas.solid_fraction;

@@ -30,7 +30,7 @@ CellControl fixed_cell(double mass) {
   return cc;
 }
 
-// Advances until max |F| <= f_tol and the kinetic energy of loaded particles is below 1e-12 of the
+// Advances until max |F| <= f_tol and the kinetic energy of loaded particles is below 1e-10 of the
 // elastic energy; false when the budget runs out.
 bool relax(Engine& e, double f_tol, std::int64_t max_steps, ProbeResult* res) {
   const std::int64_t first = e.report().step;

@@ -321,7 +321,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
         so.poisson_ratio = scene.material.poisson_ratio;
         so.tangential = mat.friction > 0;
         so.min_contacts = backbone_min_contacts(mat.friction);
-        const auto em = analysis::elastic_moduli(snap, so);
+        const auto em = analysis::elastic_moduli(snap, so, m);
         c11 = 0.5 * (em.stiffness[0][0] + em.stiffness[1][1]);
         c33 = em.c33;
         bulk = em.bulk_modulus;

@@ -19,6 +19,7 @@
 #include <array>
 #include <string>
 
+#include "grainstate/analysis/measurements.hpp"
 #include "grainstate/kernels/state.hpp"
 
 namespace gs::analysis {
@@ -62,5 +63,7 @@ double bulk_of(const Voigt6& c);
 double shear_of(const Voigt6& c);
 
 ElasticModuli elastic_moduli(const Snapshot& s, const StiffnessOptions& opt);
+// The same, given the snapshot's measurements (backbone and pressure) with opt.min_contacts already made.
+ElasticModuli elastic_moduli(const Snapshot& s, const StiffnessOptions& opt, const Measurements& meas);
 
 }  // namespace gs::analysis
