@@ -4,6 +4,8 @@ project(grainstate VERSION 0.1.0 LANGUAGES C CXX)
 # ---- options (ArborX style: one place, documented) -------------------------------------------
 option(GRAINSTATE_ENABLE_TESTS "Build the GoogleTest suite" ON)
 option(GRAINSTATE_ENABLE_BENCH "Build the benchmarks in bench/" ON)
+option(GRAINSTATE_NATIVE "Host-only builds: compile the kernels for this machine's CPU (-march=native, +15-30 %
+  measured here). OFF for binaries that must run on other x86-64 machines." ON)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -25,6 +27,15 @@ if(Kokkos_VERSION VERSION_LESS 3.4 OR NOT Kokkos_VERSION VERSION_LESS 6.0)
   message(FATAL_ERROR "grainstate needs Kokkos 3.4 ... 5.x; found ${Kokkos_VERSION} at ${Kokkos_DIR}")
 endif()
 message(STATUS "grainstate: Kokkos ${Kokkos_VERSION} devices: ${Kokkos_DEVICES}")
+# sqrt never sets errno (nothing reads it), so it compiles to one instruction. GRAINSTATE_NATIVE (host-only
+# builds with GCC or Clang) compiles the kernels for this CPU; CUDA builds leave host flags to the user's Kokkos.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
+endif()
+set(GS_NATIVE "")
+if(GRAINSTATE_NATIVE AND NOT ("CUDA" IN_LIST Kokkos_DEVICES) AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set(GS_NATIVE -march=native)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
@@ -41,7 +52,7 @@ add_library(gs_kernels
   kernels/engine.cpp)
 target_include_directories(gs_kernels PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 target_link_libraries(gs_kernels PUBLIC Kokkos::kokkos)
-target_compile_options(gs_kernels PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${GS_WARN}>)
+target_compile_options(gs_kernels PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${GS_WARN}> ${GS_NATIVE})
 
 # ---- analysis: host code on snapshots (Eigen), no Kokkos ---------------------------------------
 add_library(gs_analysis

@@ -2,11 +2,13 @@
 // particle, for 4k, 32k and 256k beads, on the serial backend (1 thread) and OpenMP (all threads).
 //
 //   build/bin/bench_dense_steps [--steps N] [--sizes 4096,32768,262144] [--backends serial,openmp] [--friction MU]
-//                               [--lammps DIR] [--sort N]
+//                               [--lammps DIR] [--sort N] [--packing FILE.h5]
 //
 // --lammps DIR also writes each size's packing as DIR/packing_<N>.data (LAMMPS atom_style sphere), so that
 // bench/lammps_side_by_side.sh times LAMMPS on the identical configuration. --sort N reorders the
-// particles spatially every N list builds (EngineConfig::sort_interval).
+// particles spatially every N list builds (EngineConfig::sort_interval). --packing FILE.h5 reads the base
+// packing from FILE.h5 when it exists and otherwise prepares it and writes it there (saves the 42000
+// preparation steps when comparing builds).
 //
 // The packing: a 16^3 simple-cubic lattice (spacing 1.6 d, jitter 0.2 d) compressed at constant strain
 // rate to Phi = 0.645 over 40000 steps of 2e-8 s and relaxed 2000 steps (the LAMMPS anchor's protocol,
@@ -18,6 +20,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <sstream>
 
 #include "grainstate/initial.hpp"
@@ -110,7 +113,7 @@ int main(int argc, char** argv) {
   Kokkos::ScopeGuard guard(argc, argv);
   long steps = 1000;
   std::vector<std::string> sizes = {"4096", "32768", "262144"}, backends = gs::available_backends();
-  std::string lammps_dir;
+  std::string lammps_dir, packing_file;
   for (int i = 1; i + 1 < argc; ++i) {
     if (!std::strcmp(argv[i], "--steps")) steps = std::atol(argv[++i]);
     else if (!std::strcmp(argv[i], "--sizes")) sizes = split(argv[++i]);
@@ -118,12 +121,24 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--friction")) g_friction = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--lammps")) lammps_dir = argv[++i];
     else if (!std::strcmp(argv[i], "--sort")) g_sort = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--packing")) packing_file = argv[++i];
   }
-  fmt::print(stderr, "preparing the dense 4096-bead packing (42000 steps)...\n");
   const double mu = g_friction;
-  g_friction = 0.0;  // the packing is prepared frictionless either way
-  const auto base = lattice_packing();
-  g_friction = mu;
+  gs::State base;
+  if (!packing_file.empty() && std::filesystem::exists(packing_file)) {
+    base = gs::read_state(packing_file).state;
+    fmt::print(stderr, "read the base packing from {}\n", packing_file);
+  } else {
+    fmt::print(stderr, "preparing the dense 4096-bead packing (42000 steps)...\n");
+    g_friction = 0.0;  // the packing is prepared frictionless either way
+    base = lattice_packing();
+    g_friction = mu;
+    if (!packing_file.empty()) {
+      gs::Snapshot snap;
+      snap.state = base;
+      gs::write_state(packing_file, snap, {});
+    }
+  }
   fmt::print("{} engine (mu = {})\n\n", mu > 0 ? "Hertz-Mindlin" : "frictionless Hertz", mu);
   fmt::print("| beads | backend | threads | steps | contacts/bead | rebuilds | rebuild share | particle-steps/s | bytes/bead |\n");
   fmt::print("|---:|---|---:|---:|---:|---:|---:|---:|---:|\n");

@@ -1,7 +1,6 @@
 // Engine implementation: one class template per (execution space, contact law), instantiated for every
 // backend the Kokkos install enables. All device work is here and in the headers beside it.
 #include <Kokkos_Core.hpp>
-#include <Kokkos_ScatterView.hpp>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -46,10 +45,11 @@ class EngineImpl final : public Engine {
   using Vectors = typename Particles::Vectors;
   using Scalars = typename Particles::Scalars;
   using IntView = typename NeighborList<Space>::IntView;
-  using ScatterForces = Kokkos::Experimental::ScatterView<double* [3], typename Vectors::array_layout,
-                                                          Space, Kokkos::Experimental::ScatterSum>;
   using History = TangentialHistory<memory_space>;
+  using Output = SlotOutput<memory_space>;
   static constexpr bool kFriction = Law::has_friction;
+  // list slots per work item of the pair loop: a vectorised loop on host backends, one slot per GPU thread
+  static constexpr int kChunk = std::is_same<memory_space, Kokkos::HostSpace>::value ? 256 : 1;
 
  public:
   EngineImpl(const State& s, const std::vector<Contact>* history, const EngineConfig& c, const std::string& name)
@@ -63,8 +63,6 @@ class EngineImpl final : public Engine {
     double rmax = 0;
     for (double r : s.particles.radius) rmax = r > rmax ? r : rmax;
     contact_range_ = 2.0 * rmax;
-    scatter_ = ScatterForces(particles_.f);
-    if constexpr (kFriction) torque_scatter_ = ScatterForces(particles_.torque);
     rebuild();
     if constexpr (kFriction)
       if (history) seed_history(*history);
@@ -81,12 +79,11 @@ class EngineImpl final : public Engine {
     cell_.L = to_vec3(ck.state.cell.length);
     cell_.rate = to_vec3(ck.state.cell.rate);
     contact_range_ = ck.contact_range;
-    scatter_ = ScatterForces(particles_.f);
-    if constexpr (kFriction) torque_scatter_ = ScatterForces(particles_.torque);
     upload_vectors(particles_.f, ck.force);
     if constexpr (kFriction) upload_vectors(particles_.torque, ck.torque);
     neighbors_.restore(ck.offsets, ck.neighbors, ck.reduced_at_build, to_vec3(ck.length_at_build), ck.builds,
                        ck.cutoff, ck.skin);
+    size_slot_output();
     if constexpr (kFriction) {
       const std::size_t slots = ck.neighbors.size();
       if (ck.history_force.size() != slots || ck.history_overlap.size() != slots)
@@ -239,11 +236,10 @@ class EngineImpl final : public Engine {
     const auto& p = particles_;
     std::size_t b = bytes(p.x) + bytes(p.v) + bytes(p.f) + bytes(p.radius) + bytes(p.mass) + bytes(p.id);
     b += bytes(neighbors_.offsets) + bytes(neighbors_.neighbors) + bytes(neighbors_.reduced_at_build());
+    b += bytes(neighbors_.owner) + bytes(neighbors_.in_offsets) + bytes(neighbors_.in_slots);
     b += bytes(p.omega) + bytes(p.torque) + bytes(history_.force) + bytes(history_.overlap);
-    b += 4 * sizeof(int) * static_cast<std::size_t>(p.size());  // bins
-    // the duplicated scatter view of host backends keeps one force copy per extra thread
-    if (std::is_same<memory_space, Kokkos::HostSpace>::value)
-      b += static_cast<std::size_t>(Space().concurrency() - 1) * (bytes(p.f) + bytes(p.torque));
+    b += bytes(output_.force) + bytes(output_.couple);
+    b += 5 * sizeof(int) * static_cast<std::size_t>(p.size());  // bins, incoming counts
     return b;
   }
   double neighbor_seconds() const override { return neighbor_seconds_; }
@@ -275,8 +271,16 @@ class EngineImpl final : public Engine {
       neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
       if (sort_due()) sort_particles();
     }
+    size_slot_output();
     neighbor_seconds_ += t.seconds();
     report_.rebuilds = neighbors_.builds;
+  }
+
+  void size_slot_output() {
+    const std::size_t cap = neighbors_.neighbors.extent(0);
+    if (output_.force.extent(0) >= cap) return;
+    output_.force = Kokkos::View<double* [3], memory_space>("gs::slots::force", cap);
+    if constexpr (kFriction) output_.couple = Kokkos::View<double* [3], memory_space>("gs::slots::couple", cap);
   }
 
   // Tangential forces of a state file's contacts (pairs i < j by index) into the list slots they occupy.
@@ -414,23 +418,20 @@ class EngineImpl final : public Engine {
   template <bool Full>
   void compute_forces() {
     Kokkos::Profiling::pushRegion("grainstate::contacts");
-    Kokkos::deep_copy(particles_.f, 0.0);
-    scatter_.reset_except(particles_.f);  // non-duplicated (serial, GPU): f itself, zeroed just above
-    if constexpr (kFriction) {
-      Kokkos::deep_copy(particles_.torque, 0.0);
-      torque_scatter_.reset_except(particles_.torque);
-    }
+    const int slots = neighbors_.slots;
     PairStats stats;
-    using Kernel = PairForces<Space, Law, Vectors, Scalars, IntView, ScatterForces, History, Full>;
+    using Kernel = PairForces<Law, Vectors, Scalars, IntView, History, Output, Full, kChunk>;
     Kokkos::parallel_reduce(kFriction ? "grainstate::contacts::hertz_mindlin" : "grainstate::contacts::hertz",
-                            Kokkos::RangePolicy<Space>(0, particles_.size()),
+                            Kokkos::RangePolicy<Space>(0, (slots + kChunk - 1) / kChunk),
                             Kernel{law_, cell_, particles_.x, particles_.v, particles_.omega, particles_.radius,
-                                   particles_.mass, neighbors_.offsets, neighbors_.neighbors, scatter_,
-                                   torque_scatter_, history_, report_.dt},
+                                   particles_.mass, neighbors_.owner, neighbors_.neighbors, history_, output_,
+                                   report_.dt, slots},
                             SumMaxReducer<kPairSums, kPairMaxes>(stats));
-    Kokkos::Experimental::contribute(particles_.f, scatter_);
+    Kokkos::parallel_for("grainstate::contacts::gather", Kokkos::RangePolicy<Space>(0, particles_.size()),
+                         GatherForces<Vectors, Scalars, IntView, Output, kFriction>{
+                             particles_.f, particles_.torque, particles_.radius, neighbors_.offsets,
+                             neighbors_.in_offsets, neighbors_.in_slots, output_});
     if constexpr (kFriction) {
-      Kokkos::Experimental::contribute(particles_.torque, torque_scatter_);
       report_.friction_work += stats.sum[kFrictionWork];
       report_.stiffness_loss += stats.sum[kStiffnessLoss];
       report_.collisions += static_cast<std::int64_t>(stats.sum[kNewContacts]);
@@ -544,8 +545,8 @@ class EngineImpl final : public Engine {
   Law law_;
   Particles particles_;
   NeighborList<Space> neighbors_;
-  ScatterForces scatter_, torque_scatter_;
   History history_;
+  Output output_;
   Cell cell_{};
   double contact_range_ = 0;
   double contact_virial_[6] = {0, 0, 0, 0, 0, 0};

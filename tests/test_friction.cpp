@@ -397,3 +397,38 @@ TEST_P(SortBackend, SortingKeepsTheTrajectory) {
 INSTANTIATE_TEST_SUITE_P(Backends, SortBackend, ::testing::ValuesIn(gs::available_backends()));
 
 }  // namespace
+
+namespace {
+
+// Every particle sums its contact forces from the list slots in one fixed order (no scatter, no atomics),
+// so at a prescribed strain rate — where no reduced quantity feeds back into the motion — the trajectory
+// is the same bit for bit on every backend and at any thread count, frictional and frictionless.
+class InvarianceBackend : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(InvarianceBackend, TrajectoryIsBitwiseTheSerialOne) {
+  for (double mu : {0.0, 0.3}) {
+    const auto s = squeezed(300, 17);
+    auto c = cfg("serial", mu, gs::ContactModel::Auto);
+    for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 20.0};  // compression
+    auto reference = gs::make_engine(s, c);
+    c.backend = GetParam();
+    auto other = gs::make_engine(s, c);
+    reference->advance(400);
+    other->advance(400);
+    ASSERT_GT(other->report().rebuilds, 2) << "the test must cross rebuilds";
+    ASSERT_GT(other->report().contacts, 300);
+    const auto a = reference->state(), b = other->state();
+    for (std::size_t i = 0; i < a.particles.size(); ++i)
+      for (int d = 0; d < 3; ++d) {
+        ASSERT_EQ(a.particles.position[i][d], b.particles.position[i][d]) << "mu " << mu << " particle " << i;
+        ASSERT_EQ(a.particles.velocity[i][d], b.particles.velocity[i][d]) << "mu " << mu << " particle " << i;
+        if (mu > 0) ASSERT_EQ(a.particles.angular_velocity[i][d], b.particles.angular_velocity[i][d]);
+      }
+    std::printf("[ info ] %s, %d threads, mu %.1f: %d contacts, bitwise equal to serial\n", GetParam().c_str(),
+                other->concurrency(), mu, other->report().contacts);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, InvarianceBackend, ::testing::ValuesIn(gs::available_backends()));
+
+}  // namespace

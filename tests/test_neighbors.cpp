@@ -42,6 +42,29 @@ Pairs listed_pairs(const List& list, int n, int* entries = nullptr) {
   return out;
 }
 
+// The slot index beside the rows: owner(k) is the row of slot k, and in_slots lists, per particle and in
+// ascending order, exactly the slots in which it is the partner.
+template <class List>
+void expect_slot_index_consistent(const List& list, int n) {
+  auto offs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.offsets);
+  auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.neighbors);
+  auto own = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.owner);
+  auto in_offs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.in_offsets);
+  auto in = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.in_slots);
+  ASSERT_EQ(list.slots, offs(n));
+  std::vector<std::vector<int>> expected(n);
+  for (int i = 0; i < n; ++i)
+    for (int k = offs(i); k < offs(i + 1); ++k) {
+      ASSERT_EQ(own(k), i) << "slot " << k;
+      expected[nb(k)].push_back(k);  // ascending in k by construction
+    }
+  ASSERT_EQ(in_offs(n), list.slots);
+  for (int j = 0; j < n; ++j) {
+    const std::vector<int> got(in.data() + in_offs(j), in.data() + in_offs(j + 1));
+    ASSERT_EQ(got, expected[j]) << "incoming slots of particle " << j;
+  }
+}
+
 template <class Space>
 class NeighborListTest : public ::testing::Test {};
 using Spaces = ::testing::Types<
@@ -110,6 +133,7 @@ TYPED_TEST(NeighborListTest, MatchesBruteForceWhileTheCellShrinks) {
     // right after a build, the list is exactly the pairs within the cutoff
     if (rebuilt) {
       EXPECT_EQ(listed, brute_force(hx, cell, list.cutoff));
+      expect_slot_index_consistent(list, p.size());
     }
   }
   EXPECT_GT(rebuilds_seen, 2);
@@ -117,6 +141,22 @@ TYPED_TEST(NeighborListTest, MatchesBruteForceWhileTheCellShrinks) {
   list.build(p.x, cell, range, skin);
   auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
   EXPECT_EQ(listed_pairs(list, p.size()), brute_force(hx, cell, list.cutoff)) << "fresh build after the 30 % shrink";
+  expect_slot_index_consistent(list, p.size());
+}
+
+TEST(MinimumImage, OneShiftByAnEdgeBelowOneAndAHalfEdges) {
+  gs::Cell cell;
+  cell.L = {2.0, 3.0, 5.0};
+  const double cases[] = {0.0, 0.4, 0.99, 1.01, -1.01, 1.9, -1.9, 2.9, -2.9, 1.49 * 2.0, -1.49 * 2.0};
+  for (double d : cases) {
+    const gs::Vec3 m = cell.minimum_image({d, d, d});
+    for (int a = 0; a < 3; ++a) {
+      const double L = cell.L[a];
+      if (std::fabs(d) >= 1.5 * L) continue;  // outside the documented range
+      EXPECT_DOUBLE_EQ(m[a], d - L * std::round(d / L)) << "d = " << d << " L = " << L;
+      EXPECT_LE(std::fabs(m[a]), 0.5 * L);
+    }
+  }
 }
 
 TYPED_TEST(NeighborListTest, SmallBoxWithOneBinPerAxis) {

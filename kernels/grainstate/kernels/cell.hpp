@@ -13,13 +13,15 @@ struct Cell {
     double m = L.x < L.y ? L.x : L.y;
     return m < L.z ? m : L.z;
   }
-  // Minimum image of a separation vector (valid while every edge exceeds twice the interaction range).
+  // Minimum image of a separation vector, for |d_a| < 1.5 L_a: positions are wrapped into the cell at every
+  // list build and move less than the skin between builds, and every edge exceeds twice the interaction
+  // range, so one shift by an edge suffices (no division, no floor).
+  KOKKOS_INLINE_FUNCTION static double nearest(double d, double L) {
+    const double half = 0.5 * L;
+    return d > half ? d - L : (d < -half ? d + L : d);
+  }
   KOKKOS_INLINE_FUNCTION Vec3 minimum_image(Vec3 d) const {
-    using kmath::floor;
-    d.x -= L.x * floor(d.x / L.x + 0.5);
-    d.y -= L.y * floor(d.y / L.y + 0.5);
-    d.z -= L.z * floor(d.z / L.z + 0.5);
-    return d;
+    return {nearest(d.x, L.x), nearest(d.y, L.y), nearest(d.z, L.z)};
   }
   KOKKOS_INLINE_FUNCTION Vec3 wrap(Vec3 p) const {
     using kmath::floor;

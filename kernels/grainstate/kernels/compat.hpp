@@ -28,3 +28,4 @@ using Kokkos::Experimental::sqrt;
 #else
 #define GS_NEEDS_VOLATILE_JOIN 0
 #endif
+

@@ -65,28 +65,34 @@ struct MindlinTangential {
   // (0 for a new contact); fn: current normal force.
   KOKKOS_INLINE_FUNCTION Result update(Vec3 ft, Vec3 n, Vec3 du, const PairGeometry& g, double h_prev,
                                        double fn) const {
-    // keep the stored force in the current tangent plane, preserving its magnitude
-    const double f2_old = norm2(ft);
-    ft = ft - dot(ft, n) * n;
-    const double f2_new = norm2(ft);
-    if (f2_new > 0.0) ft = kmath::sqrt(f2_old / f2_new) * ft;
     const double kt = stiffness(g);
+    const double inv_kt = kt > 0.0 ? 1.0 / kt : 0.0;  // the one division of the energies below
     double loss = 0.0;
-    if (f2_old > 0.0 && h_prev > 0.0) {
-      const double root = kmath::sqrt(g.overlap / h_prev);  // K_T(h) / K_T(h_prev), K_T ~ sqrt(h)
-      if (elata_berryman && g.overlap < h_prev) ft = root * ft;  // Elata-Berryman
-      if (kt > 0.0) loss = 0.5 * (f2_old * root - norm2(ft)) / kt;  // |F|^2/(2 K_prev) - |F'|^2/(2 K)
+    const double f2_old = norm2(ft);
+    if (f2_old > 0.0) {
+      // keep the stored force in the current tangent plane, preserving its magnitude
+      ft = ft - dot(ft, n) * n;
+      const double f2_new = norm2(ft);
+      if (f2_new > 0.0) ft = kmath::sqrt(f2_old / f2_new) * ft;
+      if (h_prev > 0.0) {
+        const double root = kmath::sqrt(g.overlap / h_prev);     // K_T(h) / K_T(h_prev), K_T ~ sqrt(h)
+        if (elata_berryman && g.overlap < h_prev) ft = root * ft;  // Elata-Berryman
+        loss = 0.5 * (f2_old * root - norm2(ft)) * inv_kt;         // |F|^2/(2 K_prev) - |F'|^2/(2 K)
+      }
     }
     const Vec3 trial = ft - kt * du;
     const double cap = mu * fn;
     const double t2 = norm2(trial);
-    if (t2 > cap * cap) {
-      const double t = kmath::sqrt(t2);
-      const Vec3 capped = (cap / t) * trial;
-      // work dissipated by the slip: (|trial| - cap) * cap / K_T (elastic energy not stored)
-      return {capped, true, kt > 0 ? (t - cap) * cap / kt : 0.0, kt > 0 ? 0.5 * cap * cap / kt : 0.0, loss};
-    }
-    return {trial, false, 0.0, kt > 0 ? 0.5 * t2 / kt : 0.0, loss};
+    // one return with selects, not one per branch: the compiler keeps the result in registers
+    Result res;
+    res.sliding = t2 > cap * cap;
+    const double t = res.sliding ? kmath::sqrt(t2) : 0.0;
+    res.force = (res.sliding ? cap / t : 1.0) * trial;
+    // work dissipated by the slip: (|trial| - cap) * cap / K_T (elastic energy not stored)
+    res.dissipation = res.sliding ? (t - cap) * cap * inv_kt : 0.0;
+    res.energy = 0.5 * (res.sliding ? cap * cap : t2) * inv_kt;
+    res.stiffness_loss = loss;
+    return res;
   }
 };
 

@@ -2,7 +2,9 @@
 // Half Verlet list (pairs i < j, stored under i) in CSR form, built from a cell binning:
 // bin count -> scan -> fill, then neighbour count -> scan -> fill (Cabana style). Deterministic:
 // particles inside a bin are ordered by index, so the same input gives the same list at any thread count,
-// and every row is sorted by partner index.
+// and every row is sorted by partner index. Beside the rows, the list keeps the owner of every slot and,
+// per particle, the slots in which it is the partner (sorted): the pair loop runs over slots, and each
+// particle gathers its force from its own and its incoming slots, with no scatter and no atomics.
 #include <stdexcept>
 #include <string>
 
@@ -74,7 +76,11 @@ class NeighborList {
   using IntView = Kokkos::View<int*, memory_space>;
 
   IntView offsets;    // N + 1
-  IntView neighbors;  // offsets(N) entries
+  IntView neighbors;  // offsets(N) entries (partner j > i of each slot)
+  IntView owner;      // i of each slot
+  IntView in_offsets; // N + 1: slots in which particle j is the partner,
+  IntView in_slots;   //   in_slots(in_offsets(j) .. in_offsets(j + 1)), ascending
+  int slots = 0;      // offsets(N)
   double cutoff = 0;  // centre distance below which a pair is listed
   double skin = 0;    // cutoff - largest contact distance
   int builds = 0;
@@ -186,6 +192,8 @@ class NeighborList {
           // rows sorted by partner: contact history is carried over by merging old and new rows
           insertion_sort(neigh, base, base + n_i);
         });
+    slots = total;
+    index_slots(n);
     L_build_ = cell.L;
     ++builds;
     Kokkos::Profiling::popRegion();
@@ -210,20 +218,55 @@ class NeighborList {
     Kokkos::deep_copy(offsets, ho);
     Kokkos::deep_copy(neighbors, hn);
     Kokkos::deep_copy(s_build_, hs);
+    slots = offs.empty() ? 0 : offs.back();
+    index_slots(static_cast<int>(offs.size()) - 1);
     L_build_ = L_build;
     builds = n_builds;
     cutoff = cut;
     skin = sk;
   }
 
-  int pair_count() const {
-    int total = 0;
-    Kokkos::deep_copy(total, Kokkos::subview(offsets, offsets.extent(0) - 1));
-    return total;
+  int pair_count() const { return slots; }
+
+  // Owner of every slot and the incoming slots of every particle (count -> scan -> fill, rows sorted).
+  void index_slots(int n) {
+    using Range = Kokkos::RangePolicy<Space>;
+    if (owner.extent(0) < neighbors.extent(0)) {
+      owner = IntView("gs::neighbors::owner", neighbors.extent(0));
+      in_slots = IntView("gs::neighbors::in_slots", neighbors.extent(0));
+    }
+    if (static_cast<int>(in_offsets.extent(0)) != n + 1) {
+      in_offsets = IntView("gs::neighbors::in_offsets", n + 1);
+      in_count_ = IntView("gs::neighbors::in_count", n + 1);
+    }
+    auto offs = offsets;
+    auto neigh = neighbors;
+    auto own = owner;
+    auto count = in_count_;
+    auto in_offs = in_offsets;
+    auto in = in_slots;
+    Kokkos::deep_copy(count, 0);
+    Kokkos::parallel_for(
+        "grainstate::neighbors::owners", Range(0, n), KOKKOS_LAMBDA(int i) {
+          for (int k = offs(i); k < offs(i + 1); ++k) {
+            own(k) = i;
+            Kokkos::atomic_add(&count(neigh(k)), 1);
+          }
+        });
+    exclusive_scan<Space>("grainstate::neighbors::in_scan", count, in_offs, n);
+    Kokkos::deep_copy(count, 0);
+    Kokkos::parallel_for(
+        "grainstate::neighbors::in_fill", Range(0, slots), KOKKOS_LAMBDA(int k) {
+          const int j = neigh(k);
+          in(in_offs(j) + Kokkos::atomic_fetch_add(&count(j), 1)) = k;
+        });
+    Kokkos::parallel_for(
+        "grainstate::neighbors::in_sort", Range(0, n),
+        KOKKOS_LAMBDA(int j) { insertion_sort(in, in_offs(j), in_offs(j + 1)); });
   }
 
  private:
-  IntView bin_of_, bin_count_, bin_start_, bin_items_;
+  IntView bin_of_, bin_count_, bin_start_, bin_items_, in_count_;
   Kokkos::View<double* [3], memory_space> s_build_;
   Vec3 L_build_{};
 };
