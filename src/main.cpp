@@ -4,7 +4,8 @@
 //   grainstate moduli STATE.h5 [--tangential auto|on|off] [--prestress] [--sliding stick|free] [--probe]
 //   grainstate export-lammps STATE.h5 OUT.data
 //   grainstate backends
-// Exit codes: 0 success, 1 bad input (scene, options, files), 2 the run failed (blow-up), 3 internal error.
+// Exit codes: 0 success, 1 bad input (scene, options, files), 2 the run failed (blow-up, a cell squeezed below
+// twice the interaction range), 3 internal error.
 #include <CLI/CLI.hpp>
 #include <Kokkos_Core.hpp>
 #include <fmt/format.h>
@@ -15,6 +16,7 @@
 #include <iostream>
 
 #include "grainstate/io.hpp"
+#include "grainstate/kernels/errors.hpp"
 #include "grainstate/probe.hpp"
 #include "grainstate/report.hpp"
 #include "grainstate/run.hpp"
@@ -216,6 +218,9 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 1;
   } catch (const gs::RunError& e) {
+    fmt::print(stderr, "error: the run stopped: {}\n", e.what());
+    return 2;
+  } catch (const gs::SimulationError& e) {
     fmt::print(stderr, "error: the run stopped: {}\n", e.what());
     return 2;
   } catch (const std::exception& e) {

@@ -2,6 +2,8 @@
 // trajectories on every backend and thread count.
 #include <gtest/gtest.h>
 
+#include <Kokkos_Core.hpp>
+
 #include <cmath>
 
 #include "grainstate/analysis/measurements.hpp"
@@ -9,6 +11,7 @@
 #include "grainstate/kernels/engine.hpp"
 #include "grainstate/run.hpp"
 #include "grainstate/scene.hpp"
+#include "testing_samples.hpp"
 
 namespace {
 
@@ -164,5 +167,46 @@ max_steps = 200000
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, EngineBackend, ::testing::ValuesIn(gs::available_backends()));
+
+}  // namespace
+
+namespace {
+
+// GPU readiness: the time loop launches a fixed number of kernels per step and copies nothing between
+// host and device (the three reductions return their few scalars; no deep_copy). Counted with the Kokkos
+// Tools callbacks on a crystal at rest (no list rebuild in the counted steps).
+std::uint64_t g_launches = 0, g_copies = 0;
+void count_launch(const char*, const std::uint32_t, std::uint64_t*) { ++g_launches; }
+void count_copy(Kokkos::Tools::SpaceHandle, const char*, const void*, Kokkos::Tools::SpaceHandle, const char*,
+                const void*, std::uint64_t) {
+  ++g_copies;
+}
+
+TEST_P(EngineBackend, FourLaunchesAndNoCopiesPerStep) {
+  namespace kt = Kokkos::Tools::Experimental;
+  for (double mu : {0.0, 0.3}) {
+    const auto snap = gs::testing::lattice_snapshot(gs::testing::Lattice::FaceCentredCubic, 4, 0.999e-3, 1e-3,
+                                                    2500, 70e9, 0.3);
+    auto c = config(GetParam(), 2e-8);
+    c.material.friction = mu;
+    for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 0.0};
+    auto e = gs::make_engine(snap.state, c);
+    e->advance(10);
+    const int rebuilds = e->report().rebuilds;
+    g_launches = g_copies = 0;
+    kt::set_begin_parallel_for_callback(count_launch);
+    kt::set_begin_parallel_reduce_callback(count_launch);
+    kt::set_begin_parallel_scan_callback(count_launch);
+    kt::set_begin_deep_copy_callback(count_copy);
+    e->advance(100);
+    kt::set_begin_parallel_for_callback(nullptr);
+    kt::set_begin_parallel_reduce_callback(nullptr);
+    kt::set_begin_parallel_scan_callback(nullptr);
+    kt::set_begin_deep_copy_callback(nullptr);
+    ASSERT_EQ(e->report().rebuilds, rebuilds) << "the crystal must stay put";
+    EXPECT_EQ(g_launches, 400u) << "mu " << mu << ": kick-drift, pair loop, gather, kick";
+    EXPECT_EQ(g_copies, 0u) << "mu " << mu;
+  }
+}
 
 }  // namespace

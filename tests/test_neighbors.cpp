@@ -177,7 +177,7 @@ TYPED_TEST(NeighborListTest, SmallBoxWithOneBinPerAxis) {
   // a cell shorter than twice the range is refused with a message
   gs::Cell tiny = cell;
   tiny.L.x = 1.5 * range;
-  EXPECT_THROW(list.build(p.x, tiny, range, 0.1 * range), std::runtime_error);
+  EXPECT_THROW(list.build(p.x, tiny, range, 0.1 * range), gs::SimulationError);
 }
 
 }  // namespace

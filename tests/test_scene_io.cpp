@@ -176,6 +176,16 @@ TEST_F(Cli, TruncatedStateFile) {
   EXPECT_NE(m.err.find("does not exist"), std::string::npos) << m.err;
 }
 
+// Ten beads: the cell edge falls below twice the interaction range (2.2 d) at Phi ~ 0.49, long before
+// 10 kPa. The run stops with the reason and exit code 2 (a run that failed, like a blow-up), no state.
+TEST_F(Cli, CellSqueezedBelowTheInteractionRangeStops) {
+  const auto r = cli("run " + scene_ + " --out " + out_ + " --set sample.particles=10 --quiet");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("twice the interaction range"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("more particles"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(fs::path(out_) / "state.h5"));
+}
+
 TEST_F(Cli, UnknownBackend) {
   const auto r = cli("run " + scene_ + " --out " + out_ + " --backend quantum");
   EXPECT_NE(r.code, 0);

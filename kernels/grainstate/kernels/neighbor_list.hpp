@@ -9,6 +9,7 @@
 #include <string>
 
 #include "grainstate/kernels/cell.hpp"
+#include "grainstate/kernels/errors.hpp"
 
 namespace gs {
 
@@ -110,7 +111,7 @@ class NeighborList {
     const int n = static_cast<int>(x.extent(0));
     for (int a = 0; a < 3; ++a) {
       if (cell.L[a] < 2.0 * cutoff) {
-        throw std::runtime_error(
+        throw SimulationError(
             "cell edge " + std::to_string(a + 1) + " = " + std::to_string(cell.L[a]) +
             " m is shorter than twice the interaction range " + std::to_string(2 * cutoff) +
             " m: the sample is too small for minimum-image periodicity (use more particles)");
