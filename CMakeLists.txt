@@ -27,10 +27,12 @@ if(Kokkos_VERSION VERSION_LESS 3.4 OR NOT Kokkos_VERSION VERSION_LESS 6.0)
   message(FATAL_ERROR "grainstate needs Kokkos 3.4 ... 5.x; found ${Kokkos_VERSION} at ${Kokkos_DIR}")
 endif()
 message(STATUS "grainstate: Kokkos ${Kokkos_VERSION} devices: ${Kokkos_DEVICES}")
-# sqrt never sets errno (nothing reads it), so it compiles to one instruction. GRAINSTATE_NATIVE (host-only
-# builds with GCC or Clang) compiles the kernels for this CPU; CUDA builds leave host flags to the user's Kokkos.
+# sqrt never sets errno (nothing reads it), so it compiles to one instruction; no contraction into fused
+# multiply-adds, so a kernel inlined into two backends' launch code rounds the same way in both (trajectories
+# are bitwise the same on every backend, tested). GRAINSTATE_NATIVE (host-only builds with GCC or Clang)
+# compiles the kernels for this CPU; CUDA builds leave host flags to the user's Kokkos.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno>)
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno> $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
 endif()
 set(GS_NATIVE "")
 if(GRAINSTATE_NATIVE AND NOT ("CUDA" IN_LIST Kokkos_DEVICES) AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")

@@ -495,7 +495,7 @@ class EngineImpl final : public Engine {
     using Range = Kokkos::RangePolicy<Space>;
     Kokkos::parallel_for("grainstate::contacts::count", Range(0, n), KOKKOS_LAMBDA(int i) {
       int c = 0;
-      PairState p;
+      PairState<double> p;
       for (int k = offs(i); k < offs(i + 1); ++k) c += touching_pair(cell, x, v, r, m, i, neigh(k), p) ? 1 : 0;
       count(i) = c;
     });
@@ -508,7 +508,7 @@ class EngineImpl final : public Engine {
     constexpr bool friction = kFriction;
     Kokkos::parallel_for("grainstate::contacts::fill", Range(0, n), KOKKOS_LAMBDA(int i) {
       int c = count(i);
-      PairState p;
+      PairState<double> p;
       for (int k = offs(i); k < offs(i + 1); ++k) {
         const int j = neigh(k);
         if (!touching_pair(cell, x, v, r, m, i, j, p)) continue;

@@ -432,3 +432,45 @@ TEST_P(InvarianceBackend, TrajectoryIsBitwiseTheSerialOne) {
 INSTANTIATE_TEST_SUITE_P(Backends, InvarianceBackend, ::testing::ValuesIn(gs::available_backends()));
 
 }  // namespace
+
+namespace {
+
+// The host pair loop evaluates four slots at once in SIMD lanes on every step but the last of an advance(),
+// which runs one slot at a time (it also gathers the diagnostics). Both are the same law, so advancing
+// 1 step at a time (scalar only) and 200 at once (lanes) give the same trajectory to round-off (the
+// compiler may fuse multiply-adds differently in the two).
+class LanesBackend : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(LanesBackend, LanesAgreeWithOneSlotAtATime) {
+  for (double mu : {0.0, 0.3}) {
+    const auto s = squeezed(300, 23);
+    auto c = cfg(GetParam(), mu, gs::ContactModel::Auto);
+    for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 20.0};
+    auto scalar = gs::make_engine(s, c);
+    auto lanes = gs::make_engine(s, c);
+    for (int k = 0; k < 200; ++k) scalar->advance(1);
+    lanes->advance(200);
+    ASSERT_GT(lanes->report().rebuilds, 1);
+    const auto a = scalar->state(), b = lanes->state();
+    double dx = 0, dv = 0, vmax = 0;
+    for (std::size_t i = 0; i < a.particles.size(); ++i)
+      for (int d = 0; d < 3; ++d) {
+        dx = std::max(dx, std::fabs(a.particles.position[i][d] - b.particles.position[i][d]));
+        dv = std::max(dv, std::fabs(a.particles.velocity[i][d] - b.particles.velocity[i][d]));
+        vmax = std::max(vmax, std::fabs(a.particles.velocity[i][d]));
+      }
+    EXPECT_LT(dx, 1e-15) << "mu " << mu;  // m, beads of 1 mm
+    EXPECT_LT(dv, 1e-9 * vmax) << "mu " << mu;
+    const double p = std::fabs(scalar->report().pressure());
+    for (int k = 0; k < 6; ++k) EXPECT_NEAR(lanes->report().stress[k], scalar->report().stress[k], 1e-9 * p) << k;
+    EXPECT_NEAR(lanes->report().friction_work, scalar->report().friction_work,
+                1e-9 * std::fabs(scalar->report().friction_work) + 1e-30);
+    EXPECT_EQ(lanes->report().collisions, scalar->report().collisions);
+    std::printf("[ info ] mu %.1f: lanes vs one slot at a time: |dx| %.2e m, |dv| %.2e of %.2e m/s\n", mu, dx, dv,
+                vmax);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, LanesBackend, ::testing::ValuesIn(gs::available_backends()));
+
+}  // namespace

@@ -149,7 +149,7 @@ TEST(MinimumImage, OneShiftByAnEdgeBelowOneAndAHalfEdges) {
   cell.L = {2.0, 3.0, 5.0};
   const double cases[] = {0.0, 0.4, 0.99, 1.01, -1.01, 1.9, -1.9, 2.9, -2.9, 1.49 * 2.0, -1.49 * 2.0};
   for (double d : cases) {
-    const gs::Vec3 m = cell.minimum_image({d, d, d});
+    const gs::Vec3 m = cell.minimum_image(gs::Vec3{d, d, d});
     for (int a = 0; a < 3; ++a) {
       const double L = cell.L[a];
       if (std::fabs(d) >= 1.5 * L) continue;  // outside the documented range

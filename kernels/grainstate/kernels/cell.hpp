@@ -1,5 +1,5 @@
 #pragma once
-#include "grainstate/kernels/vec3.hpp"
+#include "grainstate/kernels/simd.hpp"
 
 namespace gs {
 
@@ -16,11 +16,13 @@ struct Cell {
   // Minimum image of a separation vector, for |d_a| < 1.5 L_a: positions are wrapped into the cell at every
   // list build and move less than the skin between builds, and every edge exceeds twice the interaction
   // range, so one shift by an edge suffices (no division, no floor).
-  KOKKOS_INLINE_FUNCTION static double nearest(double d, double L) {
+  template <class T>
+  KOKKOS_INLINE_FUNCTION static T nearest(T d, double L) {
     const double half = 0.5 * L;
-    return d > half ? d - L : (d < -half ? d + L : d);
+    return select(d > half, d - L, select(d < -half, d + L, d));
   }
-  KOKKOS_INLINE_FUNCTION Vec3 minimum_image(Vec3 d) const {
+  template <class T>
+  KOKKOS_INLINE_FUNCTION V3<T> minimum_image(V3<T> d) const {
     return {nearest(d.x, L.x), nearest(d.y, L.y), nearest(d.z, L.z)};
   }
   KOKKOS_INLINE_FUNCTION Vec3 wrap(Vec3 p) const {

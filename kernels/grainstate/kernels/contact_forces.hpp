@@ -7,47 +7,48 @@
 
 namespace gs {
 
+template <class T>
 struct PairState {
-  Vec3 branch;  // from i to j, minimum image
-  Vec3 normal;  // branch / |branch|
-  Vec3 vrel;    // v_j - v_i + affine flow (centre velocities)
-  double distance;
-  bool touching;
-  PairGeometry geometry;  // overlap zero when apart (then every force of the law is zero)
+  V3<T> branch;  // from i to j, minimum image
+  V3<T> normal;  // branch / |branch|
+  V3<T> vrel;    // v_j - v_i + affine flow (centre velocities)
+  T distance;
+  decltype(T() < T()) touching;
+  Geometry<T> geometry;  // overlap zero when apart (then every force of the law is zero)
 };
 
-// Geometry of pair (i, j), computed without a branch on contact. The relative velocity includes the affine
-// cell flow, rate ⊙ branch; R* and m* share one division.
+// Centre data of the two ends of a pair (or of one pair per lane).
+template <class T>
+struct PairEnds {
+  V3<T> xi, xj, vi, vj;
+  T ri, rj, mi, mj;
+};
+
 template <class Vectors, class Scalars>
-KOKKOS_INLINE_FUNCTION PairState pair_state(const Cell& cell, const Vectors& x, const Vectors& v,
-                                            const Scalars& radius, const Scalars& mass, int i, int j) {
-  const double ri = radius(i), rj = radius(j), mi = mass(i), mj = mass(j);
-  const Vec3 d = cell.minimum_image(load3(x, j) - load3(x, i));
-  const double d2 = norm2(d);
-  const double range = ri + rj, msum = mi + mj;
-  const bool touch = d2 < range * range;
-  const double dist = kmath::sqrt(d2);
-  const double inv = 1.0 / (range * msum);
-  const double rstar = ri * rj * msum * inv, mstar = mi * mj * range * inv;
-  const double h = touch ? range - dist : 0.0;
-  const Vec3 n = (1.0 / dist) * d;
-  const Vec3 vrel = load3(v, j) - load3(v, i) + hadamard(cell.rate, d);
-  PairState out;  // member by member: aggregate copies would keep it in memory
-  out.branch.x = d.x;
-  out.branch.y = d.y;
-  out.branch.z = d.z;
-  out.normal.x = n.x;
-  out.normal.y = n.y;
-  out.normal.z = n.z;
-  out.vrel.x = vrel.x;
-  out.vrel.y = vrel.y;
-  out.vrel.z = vrel.z;
-  out.distance = dist;
-  out.touching = touch;
-  out.geometry.overlap = h;
-  out.geometry.sqrt_rh = kmath::sqrt(rstar * h);
-  out.geometry.reduced_mass = mstar;
-  out.geometry.overlap_rate = -dot(vrel, n);
+KOKKOS_INLINE_FUNCTION PairEnds<double> load_ends(const Vectors& x, const Vectors& v, const Scalars& radius,
+                                                  const Scalars& mass, int i, int j) {
+  return {load3(x, i), load3(x, j), load3(v, i), load3(v, j), radius(i), radius(j), mass(i), mass(j)};
+}
+
+// Geometry of a pair, computed without a branch on contact. The relative velocity includes the affine
+// cell flow, rate ⊙ branch; R* and m* share one division.
+template <class T>
+KOKKOS_INLINE_FUNCTION PairState<T> pair_state(const Cell& cell, const PairEnds<T>& e) {
+  PairState<T> out;
+  out.branch = cell.minimum_image(e.xj - e.xi);
+  const V3<T> d = out.branch;
+  const T d2 = norm2(d);
+  const T range = e.ri + e.rj, msum = e.mi + e.mj;
+  out.touching = d2 < range * range;
+  out.distance = lane_sqrt(d2);
+  const T inv = 1.0 / (range * msum);
+  const T rstar = e.ri * e.rj * msum * inv;
+  out.geometry.reduced_mass = e.mi * e.mj * range * inv;
+  out.geometry.overlap = select(out.touching, range - out.distance, 0.0);
+  out.normal = (1.0 / out.distance) * d;
+  out.vrel = e.vj - e.vi + V3<T>{cell.rate.x * d.x, cell.rate.y * d.y, cell.rate.z * d.z};
+  out.geometry.sqrt_rh = lane_sqrt(rstar * out.geometry.overlap);
+  out.geometry.overlap_rate = -dot(out.vrel, out.normal);
   return out;
 }
 
@@ -55,8 +56,8 @@ KOKKOS_INLINE_FUNCTION PairState pair_state(const Cell& cell, const Vectors& x, 
 template <class Vectors, class Scalars>
 KOKKOS_INLINE_FUNCTION bool touching_pair(const Cell& cell, const Vectors& x, const Vectors& v,
                                           const Scalars& radius, const Scalars& mass, int i, int j,
-                                          PairState& out) {
-  out = pair_state(cell, x, v, radius, mass, i, j);
+                                          PairState<double>& out) {
+  out = pair_state(cell, load_ends(x, v, radius, mass, i, j));
   return out.touching;
 }
 
@@ -90,13 +91,43 @@ struct SlotResult {
   double elastic, contact, stiffness_virial, sliding, mobilised, tangential_energy, overlap_ratio, frequency2;
 };
 
-// The pair loop over list slots, `Chunk` consecutive slots per work item (host backends: a chunk is a loop
-// the compiler vectorises; GPUs: Chunk = 1, one slot per thread). Every slot is evaluated without a branch
-// on contact: a pair apart gets zero overlap, which makes every force, energy and the stored history zero.
-// Full = false: only what every step needs (forces, torques, history, the contact virial for the cell
-// controller, and the cumulative dissipation and collision sums); Full = true adds the snapshot diagnostics
-// (energies, contact count, mobilised friction, extreme overlap and contact frequency, stiffness virial),
-// which the engine evaluates on the last step of each advance() only.
+#if GS_HAVE_LANES
+// Lanes of four list slots (host pair loop); kLanes is 4.
+static_assert(kLanes == 4, "the lane loaders below are written for four lanes");
+// (braced lists, not lane-by-lane stores: those would build the pack in memory and stall its reload)
+template <class View>
+inline Pack gather(const View& v, const int (&at)[kLanes], int c) {
+  return Pack{v(at[0], c), v(at[1], c), v(at[2], c), v(at[3], c)};
+}
+template <class View>
+inline V3<Pack> gather3(const View& v, const int (&at)[kLanes]) {
+  return {gather(v, at, 0), gather(v, at, 1), gather(v, at, 2)};
+}
+template <class View>
+inline Pack gather1(const View& v, const int (&at)[kLanes]) {
+  return Pack{v(at[0]), v(at[1]), v(at[2]), v(at[3])};
+}
+template <class View>
+inline void store_lanes3(const View& v, int k0, const V3<Pack>& a) {
+  for (int l = 0; l < kLanes; ++l) {
+    v(k0 + l, 0) = a.x[l];
+    v(k0 + l, 1) = a.y[l];
+    v(k0 + l, 2) = a.z[l];
+  }
+}
+// The sums every step needs, one lane each.
+struct LaneSums {
+  Pack sxx{}, syy{}, szz{}, syz{}, sxz{}, sxy{}, damping{}, friction{}, loss{}, fresh{};
+};
+#endif
+
+// The pair loop over list slots, `Chunk` consecutive slots per work item (host backends: four slots at
+// a time in SIMD lanes, simd.hpp; GPUs: Chunk = 1, one slot per thread). Every slot is evaluated without
+// a branch on contact: a pair apart gets zero overlap, which makes every force, energy and the stored
+// history zero. Full = false: only what every step needs (forces, torques, history, the contact virial for
+// the cell controller, and the cumulative dissipation and collision sums); Full = true adds the snapshot
+// diagnostics (energies, contact count, mobilised friction, extreme overlap and contact frequency, stiffness
+// virial), which the engine evaluates on the last step of each advance() only, one slot at a time.
 template <class Law, class Vectors, class Scalars, class IntView, class History, class Output, bool Full,
           int Chunk>
 struct PairForces {
@@ -110,59 +141,98 @@ struct PairForces {
   double dt;
   int slots;
 
-  // Slots k0 .. k0 + B - 1, stage by stage: each stage runs over the B slots before the next begins, so the
-  // long dependency chains of one slot (square roots, divisions) overlap with those of the others instead of
-  // waiting for each other. lw, c and step are the caller's locals: stores of doubles below could alias
-  // members, which the compiler would then reload at every slot.
-  template <int B>
-  KOKKOS_INLINE_FUNCTION void evaluate(int k0, const Law& lw, const Cell& c, double step, SlotResult (&r)[B]) const {
-    PairState p[B];
-    typename Law::NormalResult nf[B];
-    for (int s = 0; s < B; ++s) p[s] = pair_state(c, x, v, radius, mass, owner(k0 + s), neighbors(k0 + s));
-    for (int s = 0; s < B; ++s) {
-      nf[s] = lw.normal_force(p[s].geometry);
-      r[s] = SlotResult{};
-      r[s].force = nf[s].force * p[s].normal;
-      r[s].branch = p[s].branch;
-      r[s].damping_power = (nf[s].force - nf[s].elastic) * p[s].geometry.overlap_rate;
-    }
+  // lw, c and step are the caller's locals: stores of doubles below could alias members, which the compiler
+  // would then reload at every slot.
+  KOKKOS_INLINE_FUNCTION SlotResult evaluate(int k, const Law& lw, const Cell& c, double step) const {
+    const int i = owner(k), j = neighbors(k);
+    const PairState<double> p = pair_state(c, load_ends(x, v, radius, mass, i, j));
+    const PairGeometry g = p.geometry;
+    const Vec3 n = p.normal;
+    const auto nf = lw.normal_force(g);
+    SlotResult r{};
+    r.force = nf.force * n;
+    r.branch = p.branch;
+    r.damping_power = (nf.force - nf.elastic) * g.overlap_rate;
     if constexpr (Law::has_friction) {
-      for (int s = 0; s < B; ++s) {
-        const int k = k0 + s, i = owner(k), j = neighbors(k);
-        const Vec3 n = p[s].normal;
-        const Vec3 spin = radius(i) * load3(omega, i) + radius(j) * load3(omega, j);
-        const Vec3 vc = p[s].vrel - cross(spin, n);  // relative velocity at the contact point
-        const Vec3 du = step * (vc - dot(vc, n) * n);
-        const double h_prev = history.overlap(k);
-        const auto tr = lw.friction.update(load3(history.force, k), n, du, p[s].geometry, h_prev, nf[s].force);
-        store3(history.force, k, tr.force);
-        history.overlap(k) = p[s].geometry.overlap;
-        store3(out.couple, k, cross(n, tr.force));
-        r[s].force = r[s].force + tr.force;
-        r[s].friction_work = tr.dissipation;
-        r[s].stiffness_loss = tr.stiffness_loss;
-        r[s].new_contact = p[s].touching && h_prev == 0.0 ? 1.0 : 0.0;  // a collision begins
-        if constexpr (Full) {
-          const double cap = lw.friction.mu * nf[s].force;
-          r[s].sliding = p[s].touching && tr.sliding ? 1.0 : 0.0;
-          r[s].mobilised = cap > 0 ? kmath::sqrt(norm2(tr.force)) / cap : 0.0;
-          r[s].tangential_energy = tr.energy;
-        }
-      }
-    }
-    for (int s = 0; s < B; ++s) {
-      store3(out.force, k0 + s, r[s].force);
+      const Vec3 spin = radius(i) * load3(omega, i) + radius(j) * load3(omega, j);
+      const Vec3 vc = p.vrel - cross(spin, n);  // relative velocity at the contact point
+      const Vec3 du = step * (vc - dot(vc, n) * n);
+      const double h_prev = history.overlap(k);
+      const auto tr = lw.friction.update(load3(history.force, k), n, du, g, h_prev, nf.force);
+      store3(history.force, k, tr.force);
+      history.overlap(k) = g.overlap;
+      store3(out.couple, k, cross(n, tr.force));
+      r.force = r.force + tr.force;
+      r.friction_work = tr.dissipation;
+      r.stiffness_loss = tr.stiffness_loss;
+      r.new_contact = p.touching && h_prev == 0.0 ? 1.0 : 0.0;  // a collision begins
       if constexpr (Full) {
-        const PairGeometry& g = p[s].geometry;
-        const double ri = radius(owner(k0 + s)), rj = radius(neighbors(k0 + s));
-        r[s].elastic = lw.normal.energy(g);
-        r[s].contact = p[s].touching ? 1.0 : 0.0;
-        r[s].stiffness_virial = nf[s].stiffness * p[s].distance * p[s].distance;
-        r[s].overlap_ratio = g.overlap / (2.0 * (ri < rj ? ri : rj));
-        r[s].frequency2 = nf[s].stiffness / g.reduced_mass;
+        const double cap = lw.friction.mu * nf.force;
+        r.sliding = p.touching && tr.sliding ? 1.0 : 0.0;
+        r.mobilised = cap > 0 ? kmath::sqrt(norm2(tr.force)) / cap : 0.0;
+        r.tangential_energy = tr.energy;
       }
     }
+    store3(out.force, k, r.force);
+    if constexpr (Full) {
+      r.elastic = lw.normal.energy(g);
+      r.contact = p.touching ? 1.0 : 0.0;
+      r.stiffness_virial = nf.stiffness * p.distance * p.distance;
+      const double rmin = radius(i) < radius(j) ? radius(i) : radius(j);
+      r.overlap_ratio = g.overlap / (2.0 * rmin);
+      r.frequency2 = nf.stiffness / g.reduced_mass;
+    }
+    return r;
   }
+
+#if GS_HAVE_LANES
+  // The same for slots k0 .. k0 + 3, in lanes: the same arithmetic, so the same bits, as evaluate().
+  inline void evaluate_lanes(int k0, const Law& lw, const Cell& c, double step, LaneSums& s) const {
+    int ia[kLanes], ja[kLanes];
+    for (int l = 0; l < kLanes; ++l) {
+      ia[l] = owner(k0 + l);
+      ja[l] = neighbors(k0 + l);
+    }
+    PairEnds<Pack> e;
+    e.xi = gather3(x, ia);
+    e.xj = gather3(x, ja);
+    e.vi = gather3(v, ia);
+    e.vj = gather3(v, ja);
+    e.ri = gather1(radius, ia);
+    e.rj = gather1(radius, ja);
+    e.mi = gather1(mass, ia);
+    e.mj = gather1(mass, ja);
+    const PairState<Pack> p = pair_state(c, e);
+    const V3<Pack> n = p.normal;
+    const auto nf = lw.normal_force(p.geometry);
+    V3<Pack> f = nf.force * n;
+    s.damping += (nf.force - nf.elastic) * p.geometry.overlap_rate;
+    if constexpr (Law::has_friction) {
+      const V3<Pack> spin = e.ri * gather3(omega, ia) + e.rj * gather3(omega, ja);
+      const V3<Pack> vc = p.vrel - cross(spin, n);
+      const V3<Pack> du = step * (vc - dot(vc, n) * n);
+      const int slot[kLanes] = {k0, k0 + 1, k0 + 2, k0 + 3};
+      const Pack h_prev = gather1(history.overlap, slot);
+      const V3<Pack> ft = gather3(history.force, slot);
+      const auto tr = lw.friction.template evolve<Pack>(ft, n, du, p.geometry, h_prev, nf.force);
+      store_lanes3(history.force, k0, tr.force);
+      for (int l = 0; l < kLanes; ++l) history.overlap(k0 + l) = p.geometry.overlap[l];
+      store_lanes3(out.couple, k0, cross(n, tr.force));
+      f = f + tr.force;
+      s.friction += tr.dissipation;
+      s.loss += tr.stiffness_loss;
+      s.fresh += select(p.touching & (h_prev == 0.0), 1.0, 0.0);
+    }
+    store_lanes3(out.force, k0, f);
+    const V3<Pack> d = p.branch;
+    s.sxx += f.x * d.x;
+    s.syy += f.y * d.y;
+    s.szz += f.z * d.z;
+    s.syz += 0.5 * (f.y * d.z + f.z * d.y);
+    s.sxz += 0.5 * (f.x * d.z + f.z * d.x);
+    s.sxy += 0.5 * (f.x * d.y + f.y * d.x);
+  }
+#endif
 
   KOKKOS_INLINE_FUNCTION static void accumulate(const SlotResult& r, PairStats& acc) {
     const Vec3 f = r.force, d = r.branch;
@@ -197,22 +267,27 @@ struct PairForces {
     PairStats local;  // private: the compiler keeps it in registers
     for (auto& e : local.sum) e = 0.0;
     for (auto& e : local.max) e = 0.0;
-    constexpr int B = Chunk >= kBlock ? kBlock : 1;
     int k = begin;
-    for (; k + B <= end; k += B) {
-      SlotResult r[B];
-      evaluate<B>(k, lw, c, step, r);
-      for (int s = 0; s < B; ++s) accumulate(r[s], local);
+#if GS_HAVE_LANES
+    if constexpr (!Full && Chunk >= kLanes) {
+      LaneSums s;
+      for (; k + kLanes <= end; k += kLanes) evaluate_lanes(k, lw, c, step, s);
+      local.sum[kSxx] = lane_sum(s.sxx);
+      local.sum[kSyy] = lane_sum(s.syy);
+      local.sum[kSzz] = lane_sum(s.szz);
+      local.sum[kSyz] = lane_sum(s.syz);
+      local.sum[kSxz] = lane_sum(s.sxz);
+      local.sum[kSxy] = lane_sum(s.sxy);
+      local.sum[kDampingPower] = lane_sum(s.damping);
+      local.sum[kFrictionWork] = lane_sum(s.friction);
+      local.sum[kStiffnessLoss] = lane_sum(s.loss);
+      local.sum[kNewContacts] = lane_sum(s.fresh);
     }
-    for (; k < end; ++k) {
-      SlotResult r[1];
-      evaluate<1>(k, lw, c, step, r);
-      accumulate(r[0], local);
-    }
+#endif
+    for (; k < end; ++k) accumulate(evaluate(k, lw, c, step), local);
     for (int m = 0; m < kPairSums; ++m) acc.sum[m] += local.sum[m];
     for (int m = 0; m < kPairMaxes; ++m) acc.max[m] = acc.max[m] < local.max[m] ? local.max[m] : acc.max[m];
   }
-  static constexpr int kBlock = Law::has_friction ? 4 : 1;  // slots evaluated side by side (host chunks; measured)
 };
 
 // Net force (and, Spin, torque) of every particle from the slots it owns (minus: they hold the force on the

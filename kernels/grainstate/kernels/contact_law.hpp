@@ -2,29 +2,37 @@
 // Contact laws composed of parts (MercuryDPM style): a normal elastic part, a normal dissipative part
 // and a friction part. Each part is a small trivially copyable struct; the pair loop only sees the
 // composed law. A part that does nothing (NoFriction) removes its work at compile time.
-#include "grainstate/kernels/vec3.hpp"
+//
+// Every part is written once for a scalar type T: double (one pair) or a Pack of lanes (simd.hpp: four
+// pairs at once in the host pair loop). Branches are selects, so both evaluate the same arithmetic.
+#include "grainstate/kernels/simd.hpp"
 
 namespace gs {
 
-// Geometry and kinematics of one touching pair, computed once by the pair loop.
-struct PairGeometry {
-  double overlap;        // h > 0
-  double sqrt_rh;        // sqrt(R* h)
-  double reduced_mass;   // m* = mi mj / (mi + mj)
-  double overlap_rate;   // dh/dt (> 0 while approaching)
+// Geometry and kinematics of one pair (or one pair per lane), computed once by the pair loop.
+template <class T>
+struct Geometry {
+  T overlap;        // h > 0 (0 when apart: every force below is then zero)
+  T sqrt_rh;        // sqrt(R* h)
+  T reduced_mass;   // m* = mi mj / (mi + mj)
+  T overlap_rate;   // dh/dt (> 0 while approaching)
 };
+using PairGeometry = Geometry<double>;
 
 // Hertz: F_N = (4/3) E* sqrt(R*) h^(3/2) = (4/3) E* sqrt(R* h) h;  K_N = dF_N/dh = 2 E* sqrt(R* h).
 struct HertzNormal {
   double e_star;  // E* = (sum (1 - nu^2)/E)^-1
-  KOKKOS_INLINE_FUNCTION double force(const PairGeometry& g) const {
+  template <class T>
+  KOKKOS_INLINE_FUNCTION T force(const Geometry<T>& g) const {
     return (4.0 / 3.0) * e_star * g.sqrt_rh * g.overlap;
   }
-  KOKKOS_INLINE_FUNCTION double stiffness(const PairGeometry& g) const {
+  template <class T>
+  KOKKOS_INLINE_FUNCTION T stiffness(const Geometry<T>& g) const {
     return 2.0 * e_star * g.sqrt_rh;
   }
   // Stored elastic energy  (8/15) E* sqrt(R*) h^(5/2) = (2/5) F_N h.
-  KOKKOS_INLINE_FUNCTION double energy(const PairGeometry& g) const {
+  template <class T>
+  KOKKOS_INLINE_FUNCTION T energy(const Geometry<T>& g) const {
     return 0.4 * force(g) * g.overlap;
   }
 };
@@ -32,8 +40,9 @@ struct HertzNormal {
 // Viscous normal damping at a fraction zeta of the critical value: alpha_N = zeta 2 sqrt(m* K_N).
 struct ViscousDamping {
   double zeta;
-  KOKKOS_INLINE_FUNCTION double force(const PairGeometry& g, double kn) const {
-    return zeta * 2.0 * kmath::sqrt(g.reduced_mass * kn) * g.overlap_rate;
+  template <class T>
+  KOKKOS_INLINE_FUNCTION T force(const Geometry<T>& g, T kn) const {
+    return zeta * 2.0 * lane_sqrt(g.reduced_mass * kn) * g.overlap_rate;
   }
 };
 
@@ -50,49 +59,55 @@ struct MindlinTangential {
   double mu;
   bool elata_berryman = true;  // off only to show, in a test, the energy a closed cycle creates without it
 
-  KOKKOS_INLINE_FUNCTION double stiffness(const PairGeometry& g) const { return 8.0 * g_star * g.sqrt_rh; }
+  template <class T>
+  KOKKOS_INLINE_FUNCTION T stiffness(const Geometry<T>& g) const {
+    return 8.0 * g_star * g.sqrt_rh;
+  }
 
+  template <class T>
   struct Result {
-    Vec3 force;         // on j from i, in the tangent plane
-    bool sliding;
-    double dissipation; // J, frictional work of this step (sliding only)
-    double energy;      // J, |F_T|^2 / (2 K_T) stored at the end of the step
-    double stiffness_loss;  // J, stored energy lost as K_T follows the overlap at fixed (or, Elata-Berryman,
-                            // rescaled) F_T: |F|^2/(2 K_T(h_prev)) - |F'|^2/(2 K_T(h)) >= 0 (the ledger's term)
+    V3<T> force;                              // on j from i, in the tangent plane
+    decltype(T() < T()) sliding;              // bool, or a lane mask
+    T dissipation;     // J, frictional work of this step (sliding only)
+    T energy;          // J, |F_T|^2 / (2 K_T) stored at the end of the step
+    T stiffness_loss;  // J, stored energy lost as K_T follows the overlap at fixed (or, Elata-Berryman,
+                       // rescaled) F_T: |F|^2/(2 K_T(h_prev)) - |F'|^2/(2 K_T(h)) >= 0 (the ledger's term)
   };
   // ft: stored force (previous step, old tangent plane); n: current normal (i -> j); du: tangential
   // displacement increment of j relative to i at the contact point; h_prev: overlap at the previous step
   // (0 for a new contact); fn: current normal force.
-  KOKKOS_INLINE_FUNCTION Result update(Vec3 ft, Vec3 n, Vec3 du, const PairGeometry& g, double h_prev,
-                                       double fn) const {
-    const double kt = stiffness(g);
-    const double inv_kt = kt > 0.0 ? 1.0 / kt : 0.0;  // the one division of the energies below
-    double loss = 0.0;
-    const double f2_old = norm2(ft);
-    if (f2_old > 0.0) {
-      // keep the stored force in the current tangent plane, preserving its magnitude
-      ft = ft - dot(ft, n) * n;
-      const double f2_new = norm2(ft);
-      if (f2_new > 0.0) ft = kmath::sqrt(f2_old / f2_new) * ft;
-      if (h_prev > 0.0) {
-        const double root = kmath::sqrt(g.overlap / h_prev);     // K_T(h) / K_T(h_prev), K_T ~ sqrt(h)
-        if (elata_berryman && g.overlap < h_prev) ft = root * ft;  // Elata-Berryman
-        loss = 0.5 * (f2_old * root - norm2(ft)) * inv_kt;         // |F|^2/(2 K_prev) - |F'|^2/(2 K)
-      }
-    }
-    const Vec3 trial = ft - kt * du;
-    const double cap = mu * fn;
-    const double t2 = norm2(trial);
-    // one return with selects, not one per branch: the compiler keeps the result in registers
-    Result res;
+  template <class T>
+  KOKKOS_INLINE_FUNCTION Result<T> evolve(V3<T> ft, V3<T> n, V3<T> du, const Geometry<T>& g, T h_prev,
+                                          T fn) const {
+    const T kt = stiffness(g);
+    const T inv_kt = select(kt > 0.0, 1.0 / select(kt > 0.0, kt, 1.0), 0.0);  // one division for the energies
+    const T f2_old = norm2(ft);
+    // keep the stored force in the current tangent plane, preserving its magnitude (zero stays zero)
+    ft = ft - dot(ft, n) * n;
+    const T f2_new = norm2(ft);
+    ft = select(f2_new > 0.0, lane_sqrt(f2_old / select(f2_new > 0.0, f2_new, 1.0)), 1.0) * ft;
+    // K_T(h) / K_T(h_prev), K_T ~ sqrt(h); Elata-Berryman rescales the stored force when h decreases
+    const auto held = (f2_old > 0.0) & (h_prev > 0.0);
+    const T root = lane_sqrt(g.overlap / select(h_prev > 0.0, h_prev, 1.0));
+    if (elata_berryman) ft = select(held & (g.overlap < h_prev), root, 1.0) * ft;
+    const T loss = select(held, 0.5 * (f2_old * root - norm2(ft)) * inv_kt, 0.0);  // |F|²/2K_prev - |F'|²/2K
+    const V3<T> trial = ft - kt * du;
+    const T cap = mu * fn;
+    const T t2 = norm2(trial);
+    Result<T> res;
     res.sliding = t2 > cap * cap;
-    const double t = res.sliding ? kmath::sqrt(t2) : 0.0;
-    res.force = (res.sliding ? cap / t : 1.0) * trial;
+    const T t = lane_sqrt(t2);
+    res.force = select(res.sliding, cap / select(t > 0.0, t, 1.0), 1.0) * trial;
     // work dissipated by the slip: (|trial| - cap) * cap / K_T (elastic energy not stored)
-    res.dissipation = res.sliding ? (t - cap) * cap * inv_kt : 0.0;
-    res.energy = 0.5 * (res.sliding ? cap * cap : t2) * inv_kt;
+    res.dissipation = select(res.sliding, (t - cap) * cap * inv_kt, 0.0);
+    res.energy = 0.5 * select(res.sliding, cap * cap, t2) * inv_kt;
     res.stiffness_loss = loss;
     return res;
+  }
+  // One pair (tests, passes outside the pair loop).
+  KOKKOS_INLINE_FUNCTION Result<double> update(Vec3 ft, Vec3 n, Vec3 du, const PairGeometry& g, double h_prev,
+                                               double fn) const {
+    return evolve<double>(ft, n, du, g, h_prev, fn);
   }
 };
 
@@ -104,15 +119,15 @@ struct ContactLaw {
   static constexpr bool has_friction = Friction::enabled;
 
   // Normal force magnitude: elastic + viscous, never attractive.
+  template <class T>
   struct NormalResult {
-    double force, elastic, stiffness;
+    T force, elastic, stiffness;
   };
-  KOKKOS_INLINE_FUNCTION NormalResult normal_force(const PairGeometry& g) const {
-    const double fe = normal.force(g);
-    const double kn = normal.stiffness(g);
-    double fn = fe + damping.force(g, kn);
-    fn = fn > 0.0 ? fn : 0.0;
-    return {fn, fe, kn};
+  template <class T>
+  KOKKOS_INLINE_FUNCTION NormalResult<T> normal_force(const Geometry<T>& g) const {
+    const T fe = normal.force(g);
+    const T kn = normal.stiffness(g);
+    return {lane_max(fe + damping.force(g, kn), T() * 0.0), fe, kn};
   }
   // Coulomb limit mu F_N of the current normal force (0 without friction).
   KOKKOS_INLINE_FUNCTION double friction_limit(const PairGeometry& g) const {
