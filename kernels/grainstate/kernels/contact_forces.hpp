@@ -96,19 +96,19 @@ struct SlotResult {
 static_assert(kLanes == 4, "the lane loaders below are written for four lanes");
 // (braced lists, not lane-by-lane stores: those would build the pack in memory and stall its reload)
 template <class View>
-inline Pack gather(const View& v, const int (&at)[kLanes], int c) {
+KOKKOS_FORCEINLINE_FUNCTION Pack gather(const View& v, const int (&at)[kLanes], int c) {
   return Pack{v(at[0], c), v(at[1], c), v(at[2], c), v(at[3], c)};
 }
 template <class View>
-inline V3<Pack> gather3(const View& v, const int (&at)[kLanes]) {
+KOKKOS_FORCEINLINE_FUNCTION V3<Pack> gather3(const View& v, const int (&at)[kLanes]) {
   return {gather(v, at, 0), gather(v, at, 1), gather(v, at, 2)};
 }
 template <class View>
-inline Pack gather1(const View& v, const int (&at)[kLanes]) {
+KOKKOS_FORCEINLINE_FUNCTION Pack gather1(const View& v, const int (&at)[kLanes]) {
   return Pack{v(at[0]), v(at[1]), v(at[2]), v(at[3])};
 }
 template <class View>
-inline void store_lanes3(const View& v, int k0, const V3<Pack>& a) {
+KOKKOS_FORCEINLINE_FUNCTION void store_lanes3(const View& v, int k0, const V3<Pack>& a) {
   for (int l = 0; l < kLanes; ++l) {
     v(k0 + l, 0) = a.x[l];
     v(k0 + l, 1) = a.y[l];
