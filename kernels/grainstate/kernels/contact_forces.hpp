@@ -1,6 +1,7 @@
 #pragma once
-// The pair loop: applies a contact law to every touching pair of the half Verlet list, scatters the
-// forces, and reduces what the controller needs (contact stress, energies, extreme values).
+// The pair loop: applies a contact law to every slot of the half Verlet list (pairs apart contribute zero),
+// writes each slot's force, and reduces what the controller needs (contact stress, energies, extreme
+// values); the force gather then sums every particle's slots.
 #include "grainstate/kernels/cell.hpp"
 #include "grainstate/kernels/contact_law.hpp"
 #include "grainstate/kernels/reducers.hpp"
