@@ -173,8 +173,8 @@ TEST(Restart, StateFileSeedsANewScene) {
 
 // Triaxial compression of a small A sample at constant P, levels of 0.02 P up to sigma3/sigma1 = 1.1: the
 // sample shortens along 3 and widens along 1 and 2, the force-weighted fabric turns towards axis 3, C33 > C11,
-// Phi stays put. Then with a step budget too small to equilibrate a level: the loading stops there and the
-// run ends in the last level that did equilibrate.
+// Phi stays put. Then a level that cannot be equilibrated (sigma3/sigma1 = 1.75, beyond what a frictionless
+// packing sustains): the loading stops there and the run ends in the last level that did equilibrate.
 TEST(Triaxial, FrictionlessSampleUnderDeviatoricLoad) {
   const fs::path out = fs::temp_directory_path() / "gs_triaxial";
   fs::remove_all(out);
@@ -207,13 +207,15 @@ TEST(Triaxial, FrictionlessSampleUnderDeviatoricLoad) {
   while (std::getline(csv, line)) ++lines;
   EXPECT_EQ(lines, 5);
 
-  auto starved = gs::load_scene(toml, {from, "stages.0.max_steps=1", "stages.1.stress_step=0.1",
-                                       "stages.1.max_steps=2000", "stages.1.moduli=false"});
+  // a level no frictionless packing sustains (sigma3/sigma1 = 1.4 / 0.8 = 1.75), with a budget ample for the
+  // isotropic one: the loading stops at the second level whatever the packing's details
+  auto starved = gs::load_scene(toml, {from, "stages.0.max_steps=1", "stages.1.stress_step=0.4",
+                                       "stages.1.max_steps=20000", "stages.1.moduli=false"});
   const auto f = gs::run_scene(starved, opt);
   const auto& fs1 = f.summary["stages"][1];
-  EXPECT_EQ(fs1["rows"].size(), 1u);
+  EXPECT_EQ(fs1["rows"].size(), 1u) << fs1.dump();
   EXPECT_DOUBLE_EQ(fs1["largest_sustained_ratio"].get<double>(), 1.0);
-  EXPECT_NEAR(fs1["failed_ratio"].get<double>(), 1.1 / 0.95, 1e-12);
+  EXPECT_NEAR(fs1["failed_ratio"].get<double>(), 1.4 / 0.8, 1e-12);
   const auto& fsig = f.measurements.stress;
   EXPECT_NEAR(fsig[2][2] / fsig[0][0], 1.0, 1e-3) << "ends in the isotropic level, not mid-flow";
   fs::remove_all(out);
