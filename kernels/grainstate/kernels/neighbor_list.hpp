@@ -227,8 +227,6 @@ class NeighborList {
     skin = sk;
   }
 
-  int pair_count() const { return slots; }
-
   // Owner of every slot and the incoming slots of every particle (count -> scan -> fill, rows sorted).
   void index_slots(int n) {
     using Range = Kokkos::RangePolicy<Space>;
