@@ -93,8 +93,7 @@ class EngineImpl final : public Engine {
       const std::size_t slots = ck.neighbors.size();
       if (ck.history_force.size() != slots || ck.history_overlap.size() != slots)
         throw std::runtime_error("checkpoint history does not match its neighbour list");
-      history_.force = Kokkos::View<double* [3], memory_space>("gs::history::force", slots);
-      history_.overlap = Kokkos::View<double*, memory_space>("gs::history::overlap", slots);
+      history_ = History::allocate(slots);
       upload_vectors(history_.force, ck.history_force);
       auto ho = Kokkos::create_mirror_view(history_.overlap);
       for (std::size_t k = 0; k < slots; ++k) ho(k) = ck.history_overlap[k];
@@ -266,8 +265,7 @@ class EngineImpl final : public Engine {
       neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
       const IntView perm = sort_due() ? sort_particles() : IntView();
       const int slots = static_cast<int>(neighbors_.neighbors.extent(0));
-      history_.force = Kokkos::View<double* [3], memory_space>("gs::history::force", slots);
-      history_.overlap = Kokkos::View<double*, memory_space>("gs::history::overlap", slots);
+      history_ = History::allocate(slots);
       if (old_offsets.extent(0) > 0) {
         if (perm.extent(0) > 0) carry_history_permuted(old, old_offsets, old_neighbors, perm);
         else carry_history(old, old_offsets, old_neighbors);
@@ -427,12 +425,12 @@ class EngineImpl final : public Engine {
     Kokkos::Profiling::pushRegion("grainstate::contacts");
     const int slots = neighbors_.slots;
     PairStats stats;
-    using Kernel = PairForces<Law, VRows, Scalars, IntView, HistoryRows<Scalars>, OutputRows, Full, kChunk>;
+    using Kernel = PairForces<Law, VRows, Scalars, IntView, HistoryColumns, OutputRows, Full, kChunk>;
     reduce_items<Space>(kFriction ? "grainstate::contacts::hertz_mindlin" : "grainstate::contacts::hertz",
                         (slots + kChunk - 1) / kChunk,
                         Kernel{law_, cell_, rows_of<3>(particles_.x), rows_of<3>(particles_.v),
                                rows_of<3>(particles_.omega), particles_.radius, particles_.mass, neighbors_.owner,
-                               neighbors_.neighbors, rows_of(history_), rows_of(output_), report_.dt, slots},
+                               neighbors_.neighbors, columns_of(history_), rows_of(output_), report_.dt, slots},
                         stats, pair_partials_);
     if constexpr (kFriction) {
       report_.friction_work += stats.sum[kFrictionWork];

@@ -71,11 +71,17 @@ enum PairSum {
 enum PairMax { kOverlapRatio, kFrequency2, kPairMaxes };
 using PairStats = SumMax<kPairSums, kPairMaxes>;
 
-// Tangential contact history, one entry per Verlet-list slot (frictional engines only).
+// Tangential contact history, one entry per Verlet-list slot (frictional engines only). Column-major: only
+// the pair loop reads and writes it, slot after slot, and moves each column's lanes in one vector access.
 template <class MemSpace>
 struct TangentialHistory {
-  Kokkos::View<double* [3], MemSpace> force;  // stored F_T (on j from i)
-  Kokkos::View<double*, MemSpace> overlap;    // h at the last step (0: not touching)
+  using Force = Kokkos::View<double* [3], Kokkos::LayoutLeft, MemSpace>;
+  using Overlap = Kokkos::View<double*, MemSpace>;
+  Force force;      // stored F_T (on j from i)
+  Overlap overlap;  // h at the last step (0: not touching)
+  static TangentialHistory allocate(std::size_t slots) {
+    return {Force("gs::history::force", slots), Overlap("gs::history::overlap", slots)};
+  }
 };
 
 // What the pair loop writes per list slot, read back by GatherForces: no scatter, no atomics, and every
@@ -99,14 +105,13 @@ template <class MemSpace, bool Spin>
 SlotRows<SlotOutput<MemSpace, Spin>::kWidth> rows_of(const SlotOutput<MemSpace, Spin>& o) {
   return {rows_of<SlotOutput<MemSpace, Spin>::kWidth>(o.slot)};
 }
-template <class Scalars>
-struct HistoryRows {
-  Rows<3> force;
-  Scalars overlap;
+struct HistoryColumns {
+  Columns<3> force;
+  Columns<1> overlap;
 };
 template <class MemSpace>
-HistoryRows<Kokkos::View<double*, MemSpace>> rows_of(const TangentialHistory<MemSpace>& h) {
-  return {rows_of<3>(h.force), h.overlap};
+HistoryColumns columns_of(const TangentialHistory<MemSpace>& h) {
+  return {columns_of<3>(h.force), columns_of<1>(h.overlap)};
 }
 
 // One slot's contribution to the reductions (the Full members are dead code unless Full).
@@ -118,7 +123,7 @@ struct SlotResult {
 
 #if GS_HAVE_LANES
 // Lanes of kLanes list slots (host pair loop). A pack is loaded as one braced list over an index_sequence,
-// {v(at[0], c), v(at[1], c), ...} or {v(k0, c), v(k0 + 1, c), ...}: lane-by-lane stores would build it in
+// {v(at[0], c), v(at[1], c), ...}: lane-by-lane stores would build it in
 // memory and stall its reload, and a lambda per lane may be left out of line by GCC.
 template <class View, std::size_t... L>
 KOKKOS_FORCEINLINE_FUNCTION Pack gather(const View& v, const int (&at)[kLanes], int c, std::index_sequence<L...>) {
@@ -128,14 +133,6 @@ template <class View, std::size_t... L>
 KOKKOS_FORCEINLINE_FUNCTION Pack gather1(const View& v, const int (&at)[kLanes], std::index_sequence<L...>) {
   return Pack{v(at[L])...};
 }
-template <class View, std::size_t... L>
-KOKKOS_FORCEINLINE_FUNCTION Pack load_lanes(const View& v, int k0, int c, std::index_sequence<L...>) {
-  return Pack{v(k0 + static_cast<int>(L), c)...};
-}
-template <class View, std::size_t... L>
-KOKKOS_FORCEINLINE_FUNCTION Pack load_lanes1(const View& v, int k0, std::index_sequence<L...>) {
-  return Pack{v(k0 + static_cast<int>(L))...};
-}
 template <class View>
 KOKKOS_FORCEINLINE_FUNCTION V3<Pack> gather3(const View& v, const int (&at)[kLanes]) {
   return {gather(v, at, 0, LaneIndex{}), gather(v, at, 1, LaneIndex{}), gather(v, at, 2, LaneIndex{})};
@@ -144,13 +141,22 @@ template <class View>
 KOKKOS_FORCEINLINE_FUNCTION Pack gather1(const View& v, const int (&at)[kLanes]) {
   return gather1(v, at, LaneIndex{});
 }
-template <class View>
-KOKKOS_FORCEINLINE_FUNCTION Pack load_lanes1(const View& v, int k0) {
-  return load_lanes1(v, k0, LaneIndex{});
+// Columns: one (unaligned) vector load or store per column.
+KOKKOS_FORCEINLINE_FUNCTION Pack load_column(const double* p) {
+  Pack a;
+  __builtin_memcpy(&a, p, sizeof(Pack));
+  return a;
 }
-template <class View>
-KOKKOS_FORCEINLINE_FUNCTION V3<Pack> load_lanes3(const View& v, int k0) {
-  return {load_lanes(v, k0, 0, LaneIndex{}), load_lanes(v, k0, 1, LaneIndex{}), load_lanes(v, k0, 2, LaneIndex{})};
+KOKKOS_FORCEINLINE_FUNCTION void store_column(double* p, const Pack& a) { __builtin_memcpy(p, &a, sizeof(Pack)); }
+template <int W>
+KOKKOS_FORCEINLINE_FUNCTION V3<Pack> load_lanes3(const Columns<W>& v, int k0) {
+  return {load_column(v.column(0) + k0), load_column(v.column(1) + k0), load_column(v.column(2) + k0)};
+}
+template <int W>
+KOKKOS_FORCEINLINE_FUNCTION void store_lanes3(const Columns<W>& v, int k0, const V3<Pack>& a) {
+  store_column(v.column(0) + k0, a.x);
+  store_column(v.column(1) + k0, a.y);
+  store_column(v.column(2) + k0, a.z);
 }
 template <class View>
 KOKKOS_FORCEINLINE_FUNCTION void store_lanes3(const View& v, int k0, const V3<Pack>& a, int c0 = 0) {
@@ -164,6 +170,8 @@ KOKKOS_FORCEINLINE_FUNCTION void store_lanes3(const View& v, int k0, const V3<Pa
 struct LaneSums {
   Pack sxx{}, syy{}, szz{}, syz{}, sxz{}, sxy{}, damping{}, friction{}, loss{}, fresh{};
 };
+// How many slots ahead the pair loop prefetches the partners' rows.
+constexpr int kPrefetchSlots = 64;
 #endif
 
 // The pair loop over list slots, `Chunk` consecutive slots per work item (host backends: kLanes slots at
@@ -232,12 +240,22 @@ struct PairForces {
 
 #if GS_HAVE_LANES
   // The same for slots k0 .. k0 + kLanes - 1, in lanes: the same arithmetic, so the same bits, as evaluate().
+  // (Splitting it in two loops over the chunk, geometry then friction, to shorten the loop body was 6 % slower.)
   inline void evaluate_lanes(int k0, const Law& lw, const Cell& c, double step, LaneSums& s) const {
     int ia[kLanes], ja[kLanes];
     for (int l = 0; l < kLanes; ++l) {
       ia[l] = owner(k0 + l);
       ja[l] = neighbors(k0 + l);
     }
+    // the partners of a later group: their rows are scattered (the list's own streams are prefetched by the
+    // hardware); +7 % at 262k beads, nothing at 4k
+    if (k0 + kPrefetchSlots + kLanes <= slots)
+      for (int l = 0; l < kLanes; ++l) {
+        const int jp = neighbors(k0 + kPrefetchSlots + l);
+        x.prefetch(jp);
+        v.prefetch(jp);
+        if constexpr (Law::has_friction) omega.prefetch(jp);
+      }
     PairEnds<Pack> e;
     e.xi = gather3(x, ia);
     e.xj = gather3(x, ja);
@@ -256,11 +274,11 @@ struct PairForces {
       const V3<Pack> spin = e.ri * gather3(omega, ia) + e.rj * gather3(omega, ja);
       const V3<Pack> vc = p.vrel - cross(spin, n);
       const V3<Pack> du = step * (vc - dot(vc, n) * n);
-      const Pack h_prev = load_lanes1(history.overlap, k0);
+      const Pack h_prev = load_column(history.overlap.data + k0);
       const V3<Pack> ft = load_lanes3(history.force, k0);
       const auto tr = lw.friction.template evolve<Pack>(ft, n, du, p.geometry, h_prev, nf.force);
       store_lanes3(history.force, k0, tr.force);
-      for (int l = 0; l < kLanes; ++l) history.overlap(k0 + l) = p.geometry.overlap[l];
+      store_column(history.overlap.data + k0, p.geometry.overlap);
       store_lanes3(out.slot, k0, cross(n, tr.force), Output::kCouple);
       f = f + tr.force;
       s.friction += tr.dissipation;

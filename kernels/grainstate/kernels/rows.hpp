@@ -5,6 +5,7 @@
 // Views own the memory and are allocated unpadded; rows_of() checks that on the host.
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "grainstate/kernels/compat.hpp"
 
@@ -16,7 +17,40 @@ struct Rows {
   T* data = nullptr;
   KOKKOS_INLINE_FUNCTION T& operator()(int i, int c) const { return data[W * i + c]; }
   KOKKOS_INLINE_FUNCTION operator const_type() const { return {data}; }
+  // A hint that row i is read soon (host: a software prefetch into cache; devices: nothing).
+  KOKKOS_INLINE_FUNCTION void prefetch(int i) const {
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(__CUDA_ARCH__) && !defined(__HIP_DEVICE_COMPILE__)
+    __builtin_prefetch(data + W * i, 0, 3);
+#else
+    (void)i;
+#endif
+  }
 };
+
+// The columns of a LayoutLeft View<T*[W]>: element (k, c) at data[k + stride c]. Consecutive slots of one
+// column are adjacent, so the host pair loop moves a column's lanes with one vector load or store.
+template <int W, class T = double>
+struct Columns {
+  T* data = nullptr;
+  int stride = 0;
+  KOKKOS_INLINE_FUNCTION T& operator()(int k, int c) const { return data[k + stride * c]; }
+  KOKKOS_INLINE_FUNCTION T& operator()(int k) const { return data[k]; }
+  KOKKOS_INLINE_FUNCTION T* column(int c) const { return data + stride * c; }
+};
+
+template <int W, class View>
+Columns<W, typename View::value_type> columns_of(const View& v) {
+  static_assert(View::rank == 1 || View::rank == 2, "columns_of: a LayoutLeft View<T*[W]> or a View<T*>");
+  if constexpr (View::rank == 2) {
+    static_assert(std::is_same<typename View::array_layout, Kokkos::LayoutLeft>::value, "columns_of: LayoutLeft");
+    if (v.extent(1) != static_cast<std::size_t>(W))
+      throw std::logic_error("columns_of: View '" + std::string(v.label()) + "' has not " + std::to_string(W) +
+                             " columns");
+    return {v.data(), static_cast<int>(v.stride(1))};
+  } else {
+    return {v.data(), 0};
+  }
+}
 
 template <int W, class View>
 Rows<W, typename View::value_type> rows_of(const View& v) {
