@@ -2,7 +2,8 @@
 // Kernel-side access to the rows of a View<T*[W]> through its pointer, with the row stride W known at
 // compile time. (A rank-2 LayoutRight View keeps its stride at run time, to allow padding: every v(i, c)
 // is then an integer multiply, and the hot loops hold the strides in registers they need for data.) The
-// Views own the memory and are allocated unpadded; rows_of() checks that on the host.
+// Views own the memory and are allocated unpadded; rows_of() checks that on the host. Columns<W> is the same
+// for the column-major (LayoutLeft) Views of per-slot data that only the pair loop reads.
 #include <stdexcept>
 #include <string>
 #include <type_traits>
