@@ -152,7 +152,7 @@ namespace fs = std::filesystem;
 
 // Runs the CLI; returns its exit code, stdout in `out` and stderr in `err`.
 int cli(const std::string& args, std::string* out, std::string* err) {
-  const fs::path o = fs::temp_directory_path() / "gs_moduli_out.txt", e = fs::temp_directory_path() / "gs_moduli_err.txt";
+  const fs::path o = gs::testing::scratch_path("gs_moduli_out.txt"), e = gs::testing::scratch_path("gs_moduli_err.txt");
   const int rc = std::system((std::string(GRAINSTATE_CLI) + " " + args + " > " + o.string() + " 2> " + e.string()).c_str());
   std::ifstream fo(o), fe(e);
   out->assign(std::istreambuf_iterator<char>(fo), {});

@@ -13,6 +13,7 @@
 #include "grainstate/initial.hpp"
 #include "grainstate/io.hpp"
 #include "grainstate/kernels/engine.hpp"
+#include "testing_samples.hpp"
 
 namespace {
 
@@ -39,7 +40,7 @@ TEST(Lammps, ForcesAgreeOnTheFirstStep) {
 #ifndef GRAINSTATE_LMP
   GTEST_SKIP() << "no LAMMPS executable (lmp) found when configuring";
 #else
-  const fs::path dir = fs::temp_directory_path() / "gs_lammps_forces";
+  const fs::path dir = gs::testing::scratch_path("gs_lammps_forces");
   fs::remove_all(dir);
   fs::create_directories(dir);
   // a squeezed gas: many overlapping pairs of unequal overlap, polydisperse radii
@@ -96,7 +97,7 @@ namespace {
 // The data file: header counts and box, one Atoms line per bead (diameter, density giving the bead's mass),
 // velocities; a deforming cell is refused (LAMMPS velocities would lack the affine flow), nothing written.
 TEST(Lammps, DataFileHoldsTheStateAndRefusesADeformingCell) {
-  const fs::path dir = fs::temp_directory_path() / "gs_lammps_data";
+  const fs::path dir = gs::testing::scratch_path("gs_lammps_data");
   fs::remove_all(dir);
   fs::create_directories(dir);
   gs::SampleParams sp;

@@ -7,10 +7,12 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "testing_samples.hpp"
+
 namespace fs = std::filesystem;
 
 TEST(ProcedureA, SmallSampleReachesRandomClosePacking) {
-  const fs::path out = fs::temp_directory_path() / "gs_procedure_a";
+  const fs::path out = gs::testing::scratch_path("gs_procedure_a");
   fs::remove_all(out);
   const std::string scene = std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml";
   const std::string cmd = std::string(GRAINSTATE_CLI) + " run " + scene + " --out " + out.string() +
@@ -113,7 +115,7 @@ TEST(ProcedureD, FrictionalCompressionIsLooseAndPoorlyCoordinated) {
 // resumed ends bit for bit where the uninterrupted run ends (frictional scene: history and rotations).
 TEST(Restart, InterruptedRunResumesBitForBit) {
   namespace fs = std::filesystem;
-  const fs::path root = fs::temp_directory_path() / "gs_restart";
+  const fs::path root = gs::testing::scratch_path("gs_restart");
   fs::remove_all(root);
   const std::string scene_path = std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_D.toml";
   const std::vector<std::string> common = {"sample.particles=150", "output.progress_seconds=0"};
@@ -146,7 +148,7 @@ TEST(Restart, InterruptedRunResumesBitForBit) {
 // Any state file seeds a new scene: the particles and the cell are taken from it, the gas keys ignored.
 TEST(Restart, StateFileSeedsANewScene) {
   namespace fs = std::filesystem;
-  const fs::path root = fs::temp_directory_path() / "gs_seed";
+  const fs::path root = gs::testing::scratch_path("gs_seed");
   fs::remove_all(root);
   gs::RunOptions first;
   first.out_dir = (root / "first").string();
@@ -178,7 +180,7 @@ TEST(Restart, StateFileSeedsANewScene) {
 // Phi stays put. Then a level that cannot be equilibrated (sigma3/sigma1 = 1.75, beyond what a frictionless
 // packing sustains): the loading stops there and the run ends in the last level that did equilibrate.
 TEST(Triaxial, FrictionlessSampleUnderDeviatoricLoad) {
-  const fs::path out = fs::temp_directory_path() / "gs_triaxial";
+  const fs::path out = gs::testing::scratch_path("gs_triaxial");
   fs::remove_all(out);
   const std::string from = "sample.from=\"" + gs::testing::small_a_state_path() + "\"";
   const std::string toml = std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/triaxial_A.toml";

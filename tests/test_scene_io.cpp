@@ -10,6 +10,7 @@
 #include "grainstate/initial.hpp"
 #include "grainstate/io.hpp"
 #include "grainstate/kernels/engine.hpp"
+#include "testing_samples.hpp"
 #include "grainstate/scene.hpp"
 
 namespace fs = std::filesystem;
@@ -84,7 +85,7 @@ TEST(GranularGas, IsSeededAndOverlapFree) {
 
 // An empty temporary folder, and a gas of n beads as a snapshot to write.
 fs::path fresh_dir(const char* name) {
-  const fs::path dir = fs::temp_directory_path() / name;
+  const fs::path dir = gs::testing::scratch_path(name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
@@ -173,7 +174,7 @@ struct CliResult {
   std::string err;
 };
 CliResult cli(const std::string& args) {
-  const fs::path errf = fs::temp_directory_path() / "gs_cli_err.txt";
+  const fs::path errf = gs::testing::scratch_path("gs_cli_err.txt");
   const std::string cmd = std::string(GRAINSTATE_CLI) + " " + args + " > /dev/null 2> " + errf.string();
   const int rc = std::system(cmd.c_str());
   std::ifstream in(errf);
@@ -184,7 +185,7 @@ CliResult cli(const std::string& args) {
 class Cli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() / "gs_cli_test";
+    dir_ = gs::testing::scratch_path("gs_cli_test");
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     scene_ = (dir_ / "scene.toml").string();

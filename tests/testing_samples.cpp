@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <stdexcept>
+#include <unistd.h>
 
 #include "grainstate/io.hpp"
 #include "grainstate/run.hpp"
@@ -97,6 +98,10 @@ const Snapshot& small_a_state() {
     return r.final;
   }();
   return snap;
+}
+
+std::filesystem::path scratch_path(const std::string& name) {
+  return std::filesystem::temp_directory_path() / (name + "." + std::to_string(::getpid()));
 }
 
 }  // namespace gs::testing

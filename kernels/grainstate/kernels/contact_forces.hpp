@@ -4,6 +4,7 @@
 // values); the force gather then sums every particle's slots.
 #include "grainstate/kernels/cell.hpp"
 #include "grainstate/kernels/contact_law.hpp"
+#include "grainstate/kernels/lane_memory.hpp"
 #include "grainstate/kernels/reducers.hpp"
 #include "grainstate/kernels/rows.hpp"
 
@@ -122,50 +123,6 @@ struct SlotResult {
 };
 
 #if GS_HAVE_LANES
-// Lanes of kLanes list slots (host pair loop). A pack is loaded as one braced list over an index_sequence,
-// {v(at[0], c), v(at[1], c), ...}: lane-by-lane stores would build it in
-// memory and stall its reload, and a lambda per lane may be left out of line by GCC.
-template <class View, std::size_t... L>
-KOKKOS_FORCEINLINE_FUNCTION Pack gather(const View& v, const int (&at)[kLanes], int c, std::index_sequence<L...>) {
-  return Pack{v(at[L], c)...};
-}
-template <class View, std::size_t... L>
-KOKKOS_FORCEINLINE_FUNCTION Pack gather1(const View& v, const int (&at)[kLanes], std::index_sequence<L...>) {
-  return Pack{v(at[L])...};
-}
-template <class View>
-KOKKOS_FORCEINLINE_FUNCTION V3<Pack> gather3(const View& v, const int (&at)[kLanes]) {
-  return {gather(v, at, 0, LaneIndex{}), gather(v, at, 1, LaneIndex{}), gather(v, at, 2, LaneIndex{})};
-}
-template <class View>
-KOKKOS_FORCEINLINE_FUNCTION Pack gather1(const View& v, const int (&at)[kLanes]) {
-  return gather1(v, at, LaneIndex{});
-}
-// Columns: one (unaligned) vector load or store per column.
-KOKKOS_FORCEINLINE_FUNCTION Pack load_column(const double* p) {
-  Pack a;
-  __builtin_memcpy(&a, p, sizeof(Pack));
-  return a;
-}
-KOKKOS_FORCEINLINE_FUNCTION void store_column(double* p, const Pack& a) { __builtin_memcpy(p, &a, sizeof(Pack)); }
-template <int W>
-KOKKOS_FORCEINLINE_FUNCTION V3<Pack> load_lanes3(const Columns<W>& v, int k0) {
-  return {load_column(v.column(0) + k0), load_column(v.column(1) + k0), load_column(v.column(2) + k0)};
-}
-template <int W>
-KOKKOS_FORCEINLINE_FUNCTION void store_lanes3(const Columns<W>& v, int k0, const V3<Pack>& a) {
-  store_column(v.column(0) + k0, a.x);
-  store_column(v.column(1) + k0, a.y);
-  store_column(v.column(2) + k0, a.z);
-}
-template <class View>
-KOKKOS_FORCEINLINE_FUNCTION void store_lanes3(const View& v, int k0, const V3<Pack>& a, int c0 = 0) {
-  for (int l = 0; l < kLanes; ++l) {
-    v(k0 + l, c0) = a.x[l];
-    v(k0 + l, c0 + 1) = a.y[l];
-    v(k0 + l, c0 + 2) = a.z[l];
-  }
-}
 // The sums every step needs, one lane each.
 struct LaneSums {
   Pack sxx{}, syy{}, szz{}, syz{}, sxz{}, sxy{}, damping{}, friction{}, loss{}, fresh{};
@@ -279,13 +236,13 @@ struct PairForces {
       const auto tr = lw.friction.template evolve<Pack>(ft, n, du, p.geometry, h_prev, nf.force);
       store_lanes3(history.force, k0, tr.force);
       store_column(history.overlap.data + k0, p.geometry.overlap);
-      store_lanes3(out.slot, k0, cross(n, tr.force), Output::kCouple);
       f = f + tr.force;
+      store_slot_rows(out.slot, k0, f, cross(n, tr.force));
       s.friction += tr.dissipation;
       s.loss += tr.stiffness_loss;
       s.fresh += select(p.touching & (h_prev == 0.0), 1.0, 0.0);
     }
-    store_lanes3(out.slot, k0, f, Output::kForce);
+    if constexpr (!Law::has_friction) store_slot_rows(out.slot, k0, f);
     const V3<Pack> d = p.branch;
     s.sxx += f.x * d.x;
     s.syy += f.y * d.y;

@@ -22,6 +22,9 @@
 namespace gs {
 
 #if defined(__AVX512F__) && !(defined(GS_MAX_LANES) && GS_MAX_LANES < 8)
+#if defined(__AVX512VL__)
+#define GS_LANES_AVX512VL 1  // masked 256-bit loads: rows move between memory and lanes by transposition
+#endif
 constexpr int kLanes = 8;
 #else
 constexpr int kLanes = 4;
