@@ -49,6 +49,7 @@ class EngineImpl final : public Engine {
   using Output = SlotOutput<memory_space, Law::has_friction>;
   // what the time-step kernels take (rows.hpp): the same memory, strides known at compile time
   using VRows = Rows<3>;
+  using PRows = Rows<4>;  // x | radius, v | mass
   using OutputRows = SlotRows<Output::kWidth>;
   static constexpr bool kFriction = Law::has_friction;
   // list slots per work item of the pair loop: a vectorised loop on host backends, one slot per GPU thread
@@ -403,10 +404,10 @@ class EngineImpl final : public Engine {
     cell_.rate = rate;
 
     double max_d2 = 0;
-    using Drift = Chunked<KickDrift<VRows, Scalars, kFriction>, double, kParticleChunk>;
+    using Drift = Chunked<KickDrift<PRows, VRows, Scalars, kFriction>, double, kParticleChunk>;
     const int n = particles_.size();
     reduce_items<Space>("grainstate::integrate::kick_drift", Drift::work_items(n),
-                        Drift{{rows_of<3>(particles_.x), rows_of<3>(particles_.v), rows_of<3>(particles_.f),
+                        Drift{{rows_of<4>(particles_.x), rows_of<4>(particles_.v), rows_of<3>(particles_.f),
                                particles_.mass, rows_of<3>(neighbors_.reduced_at_build()), scale, cell_.L, dt,
                                rows_of<3>(particles_.omega), rows_of<3>(particles_.torque), particles_.radius},
                               n},
@@ -425,10 +426,10 @@ class EngineImpl final : public Engine {
     Kokkos::Profiling::pushRegion("grainstate::contacts");
     const int slots = neighbors_.slots;
     PairStats stats;
-    using Kernel = PairForces<Law, VRows, Scalars, IntView, HistoryColumns, OutputRows, Full, kChunk>;
+    using Kernel = PairForces<Law, PRows, VRows, Scalars, IntView, HistoryColumns, OutputRows, Full, kChunk>;
     reduce_items<Space>(kFriction ? "grainstate::contacts::hertz_mindlin" : "grainstate::contacts::hertz",
                         (slots + kChunk - 1) / kChunk,
-                        Kernel{law_, cell_, rows_of<3>(particles_.x), rows_of<3>(particles_.v),
+                        Kernel{law_, cell_, rows_of<4>(particles_.x), rows_of<4>(particles_.v),
                                rows_of<3>(particles_.omega), particles_.radius, particles_.mass, neighbors_.owner,
                                neighbors_.neighbors, columns_of(history_), rows_of(output_), report_.dt, slots},
                         stats, pair_partials_);
@@ -459,14 +460,14 @@ class EngineImpl final : public Engine {
   void kick(double dt) {
     KickStats stats;
     using Gather = GatherForces<VRows, Scalars, IntView, OutputRows, kFriction>;
-    using Half = Kick<VRows, Scalars, kFriction>;
+    using Half = Kick<PRows, VRows, Scalars, kFriction>;
     using Pass = Chunked<Fused<Gather, Half, KickStats>, KickStats, kParticleChunk>;
     const int n = particles_.size();
     const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
     reduce_items<Space>("grainstate::integrate::gather_kick", Pass::work_items(n),
                         Pass{{Gather{f, torque, particles_.radius, neighbors_.offsets, neighbors_.in_offsets,
                                      neighbors_.in_slots, rows_of(output_)},
-                              Half{rows_of<3>(particles_.v), f, particles_.mass, dt, rows_of<3>(particles_.omega),
+                              Half{rows_of<4>(particles_.v), f, particles_.mass, dt, rows_of<3>(particles_.omega),
                                    torque, particles_.radius}},
                              n},
                         stats, kick_partials_);

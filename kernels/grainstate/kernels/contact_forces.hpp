@@ -138,12 +138,14 @@ constexpr int kPrefetchSlots = 64;
 // the cell controller, and the cumulative dissipation and collision sums); Full = true adds the snapshot
 // diagnostics (energies, contact count, mobilised friction, extreme overlap and contact frequency, stiffness
 // virial), which the engine evaluates on the last step of each advance() only, one slot at a time.
-template <class Law, class Vectors, class Scalars, class IntView, class History, class Output, bool Full,
-          int Chunk>
+// Padded: the rows of x | radius and v | mass (ParticleViews::Padded), Vectors: those of omega.
+template <class Law, class Padded, class Vectors, class Scalars, class IntView, class History, class Output,
+          bool Full, int Chunk>
 struct PairForces {
   Law law;
   Cell cell;
-  Vectors x, v, omega;
+  Padded x, v;
+  Vectors omega;
   Scalars radius, mass;
   IntView owner, neighbors;
   History history;
@@ -213,15 +215,11 @@ struct PairForces {
         v.prefetch(jp);
         if constexpr (Law::has_friction) omega.prefetch(jp);
       }
-    PairEnds<Pack> e;
-    e.xi = gather3(x, ia);
-    e.xj = gather3(x, ja);
-    e.vi = gather3(v, ia);
-    e.vj = gather3(v, ja);
-    e.ri = gather1(radius, ia);
-    e.rj = gather1(radius, ja);
-    e.mi = gather1(mass, ia);
-    e.mj = gather1(mass, ja);
+    PairEnds<Pack> e;  // radius and mass from the rows' fourth column (particles.hpp)
+    gather4(x, ia, e.xi, e.ri);
+    gather4(x, ja, e.xj, e.rj);
+    gather4(v, ia, e.vi, e.mi);
+    gather4(v, ja, e.vj, e.mj);
     const PairState<Pack> p = pair_state(c, e);
     const V3<Pack> n = p.normal;
     const auto nf = lw.normal_force(p.geometry);

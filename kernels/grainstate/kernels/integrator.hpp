@@ -20,9 +20,10 @@ KOKKOS_INLINE_FUNCTION Vec3 spin_half_kick(const Vectors& omega, const typename 
 
 // First half kick (and, Spin, the angular one), drift, affine remap; reduces the largest displacement since
 // the last list build.
-template <class Vectors, class Scalars, bool Spin>
+// Padded: the rows of x and v (ParticleViews::Padded; columns 0-2 are written), Vectors: those of f, omega.
+template <class Padded, class Vectors, class Scalars, bool Spin>
 struct KickDrift {
-  Vectors x, v;
+  Padded x, v;
   typename Vectors::const_type f;
   Scalars mass;
   typename Vectors::const_type s_build;  // reduced positions at the last neighbour build
@@ -55,9 +56,9 @@ using KickStats = SumMax<kKickSums, kKickMaxes>;
 
 // Second half kick (and, Spin, the angular one); reduces the kinetic stress (times V), the kinetic energy
 // of particles in contact, the largest net force and (Spin) the rotational energy and largest torque.
-template <class Vectors, class Scalars, bool Spin>
+template <class Padded, class Vectors, class Scalars, bool Spin>
 struct Kick {
-  Vectors v;
+  Padded v;
   typename Vectors::const_type f;
   Scalars mass;
   double dt;

@@ -1,15 +1,18 @@
 #pragma once
 // Moving the host pair loop's lanes between memory and Packs (simd.hpp): kLanes list slots at once.
-//  - rows of a particle View (x, v, omega: Rows<3>) at the lanes' particle indices, and scalars (radius,
-//    mass) at the same indices: gathers;
+//  - rows of the particle Views at the lanes' particle indices: x | radius and v | mass (Rows<4>), omega
+//    (Rows<3>): gathers;
 //  - the lanes' consecutive slot rows (SlotOutput: [F] or [F C]): contiguous stores;
 //  - the lanes' consecutive entries of column-major per-slot data (the tangential history): one vector
 //    load or store per column.
-// With eight lanes and AVX-512VL, rows move by transposition: one masked 256-bit load per row (the fourth
-// element is not read, so the last row of a View is safe) and a few permutations, and eight slot rows leave as
-// three (width 3) or six (width 6) full vector stores. Measured on the same run (32768 beads, one thread,
-// bench_dense_steps): frictional 7.1 -> 11.7·10^6 particle-steps/s, frictionless 14.9 -> 18.7·10^6. Elsewhere
-// (four lanes) a pack is built from one braced list of scalar loads, and stored lane by lane.
+// With eight lanes and AVX-512VL, rows move by transposition: one 256-bit load per row (x | radius and
+// v | mass are rows of four; omega's rows of three are read with a masked load, so its last row is safe) and
+// a few permutations, and eight slot rows leave as three (width 3) or six (width 6) full vector stores.
+// Measured on the same run (bench_dense_steps, one thread): at 32768 beads the transposition took the
+// frictional engine from 7.1 to 11.7·10^6 particle-steps/s and the frictionless one from 14.9 to 18.7·10^6
+// (the stores alone: 7.1 -> 9.7); radius and mass in the rows then gave +8 % frictional at 262k (one thread),
+// +22 % frictionless (two threads). Elsewhere (four lanes) a pack is built from one braced list of scalar
+// loads, and stored lane by lane.
 #include <utility>
 
 #include "grainstate/kernels/rows.hpp"
@@ -54,6 +57,28 @@ KOKKOS_FORCEINLINE_FUNCTION V3<Pack> gather3(const Rows<3, T>& v, const int (&at
           __builtin_shufflevector(z0, z1, 0, 1, 2, 3, 8, 9, 10, 11)};
 }
 
+// Rows at[0..7] of a View of rows of four: the packs of the first three columns and of the fourth.
+KOKKOS_FORCEINLINE_FUNCTION Quad load_row4(const double* p) {
+  Quad a;
+  __builtin_memcpy(&a, p, sizeof(Quad));
+  return a;
+}
+template <class T>
+KOKKOS_FORCEINLINE_FUNCTION void gather4(const Rows<4, T>& v, const int (&at)[kLanes], V3<Pack>& xyz, Pack& w) {
+  const Pack p0 = join(load_row4(v.data + 4 * at[0]), load_row4(v.data + 4 * at[1]));  // x0 y0 z0 w0 x1 ..
+  const Pack p1 = join(load_row4(v.data + 4 * at[2]), load_row4(v.data + 4 * at[3]));
+  const Pack p2 = join(load_row4(v.data + 4 * at[4]), load_row4(v.data + 4 * at[5]));
+  const Pack p3 = join(load_row4(v.data + 4 * at[6]), load_row4(v.data + 4 * at[7]));
+  const Pack xy0 = __builtin_shufflevector(p0, p1, 0, 4, 8, 12, 1, 5, 9, 13);  // x0..x3 y0..y3
+  const Pack xy1 = __builtin_shufflevector(p2, p3, 0, 4, 8, 12, 1, 5, 9, 13);  // x4..x7 y4..y7
+  const Pack zw0 = __builtin_shufflevector(p0, p1, 2, 6, 10, 14, 3, 7, 11, 15);
+  const Pack zw1 = __builtin_shufflevector(p2, p3, 2, 6, 10, 14, 3, 7, 11, 15);
+  xyz = {__builtin_shufflevector(xy0, xy1, 0, 1, 2, 3, 8, 9, 10, 11),
+         __builtin_shufflevector(xy0, xy1, 4, 5, 6, 7, 12, 13, 14, 15),
+         __builtin_shufflevector(zw0, zw1, 0, 1, 2, 3, 8, 9, 10, 11)};
+  w = __builtin_shufflevector(zw0, zw1, 4, 5, 6, 7, 12, 13, 14, 15);
+}
+
 // Eight rows [a_l b_l c_l] from three columns: 24 consecutive doubles, two permutations per vector stored.
 KOKKOS_FORCEINLINE_FUNCTION void store_rows3(double* p, Pack a, Pack b, Pack c) {
   const Pack o0 = __builtin_shufflevector(__builtin_shufflevector(a, b, 0, 8, 0, 1, 9, 0, 2, 10), c,  //
@@ -88,6 +113,11 @@ KOKKOS_FORCEINLINE_FUNCTION void store_slot_rows(const Rows<6>& o, int k0, const
 template <class View>
 KOKKOS_FORCEINLINE_FUNCTION V3<Pack> gather3(const View& v, const int (&at)[kLanes]) {
   return {gather(v, at, 0, LaneIndex{}), gather(v, at, 1, LaneIndex{}), gather(v, at, 2, LaneIndex{})};
+}
+template <class T>
+KOKKOS_FORCEINLINE_FUNCTION void gather4(const Rows<4, T>& v, const int (&at)[kLanes], V3<Pack>& xyz, Pack& w) {
+  xyz = gather3(v, at);
+  w = gather(v, at, 3, LaneIndex{});
 }
 template <int W>
 KOKKOS_FORCEINLINE_FUNCTION void store_row_lanes(const Rows<W>& o, int k0, int c0, const V3<Pack>& a) {

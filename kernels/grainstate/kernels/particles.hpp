@@ -13,9 +13,16 @@ template <class Space>
 struct ParticleViews {
   using memory_space = typename Space::memory_space;
   using Vectors = Kokkos::View<double* [3], memory_space>;
+  // Rows of four: three components and, in the fourth column, a copy of the particle's radius (x) or mass
+  // (v), written once by upload() and moved with the row by permute(); the integrator writes columns 0-2
+  // only. A row is then 32 aligned bytes, never split between cache lines, and the host pair loop reads a
+  // partner's radius and mass with its position and velocity (one 256-bit load each; lane_memory.hpp).
+  using Padded = Kokkos::View<double* [4], memory_space>;
   using Scalars = Kokkos::View<double*, memory_space>;
+  static constexpr int kPad = 3;  // the column of x holding the radius, of v the mass
 
-  Vectors x, v, f;            // position, velocity (fluctuation), net force
+  Padded x, v;                // position | radius, velocity (fluctuation) | mass
+  Vectors f;                  // net force
   Vectors omega, torque;      // angular velocity, net torque: allocated for frictional engines only
   Scalars radius, mass;
   Kokkos::View<std::int64_t*, memory_space> id;
@@ -34,11 +41,13 @@ struct ParticleViews {
   void permute(const IntView& perm) {
     using Range = Kokkos::RangePolicy<Space>;
     const int n = size();
-    auto permute_vectors = [&](Vectors& a, const char* label) {
-      Vectors out(std::string(label), n);
-      const Vectors in = a;
+    auto permute_vectors = [&](auto& a, const char* label) {
+      using V = std::decay_t<decltype(a)>;
+      V out(std::string(label), n);
+      const V in = a;
+      constexpr int width = static_cast<int>(V::static_extent(1));
       Kokkos::parallel_for("grainstate::sort::vectors", Range(0, n), KOKKOS_LAMBDA(int i) {
-        for (int c = 0; c < 3; ++c) out(i, c) = in(perm(i), c);
+        for (int c = 0; c < width; ++c) out(i, c) = in(perm(i), c);
       });
       a = out;
     };
@@ -80,8 +89,8 @@ struct ParticleViews {
         hx(i, a) = p.position[i][a];
         hv(i, a) = p.velocity[i][a];
       }
-      hr(i) = p.radius[i];
-      hm(i) = p.mass[i];
+      hx(i, kPad) = hr(i) = p.radius[i];
+      hv(i, kPad) = hm(i) = p.mass[i];
       hid(i) = p.id[i];
     }
     Kokkos::deep_copy(x, hx);
