@@ -53,12 +53,15 @@ struct BinVisitor {
     const int b = bin_of(i);
     const int bx = b % nbx, by = (b / nbx) % nby, bz = b / (nbx * nby);
     const int rx = nbx >= 3 ? 1 : 0, ry = nby >= 3 ? 1 : 0, rz = nbz >= 3 ? 1 : 0;
+    // periodic neighbour bin along one axis without an integer division (|d| <= 1)
+    auto wrap = [](int c, int nb) { return c < 0 ? c + nb : (c >= nb ? c - nb : c); };
     int found = 0;
-    for (int dz = -rz; dz <= rz; ++dz)
-      for (int dy = -ry; dy <= ry; ++dy)
+    for (int dz = -rz; dz <= rz; ++dz) {
+      const int cz = wrap(bz + dz, nbz);
+      for (int dy = -ry; dy <= ry; ++dy) {
+        const int row = (cz * nby + wrap(by + dy, nby)) * nbx;
         for (int dx = -rx; dx <= rx; ++dx) {
-          const int cx = (bx + dx + nbx) % nbx, cy = (by + dy + nby) % nby, cz = (bz + dz + nbz) % nbz;
-          const int c = (cz * nby + cy) * nbx + cx;
+          const int c = row + wrap(bx + dx, nbx);
           for (int k = bin_start(c); k < bin_start(c + 1); ++k) {
             const int j = bin_items(k);
             if (j <= i) continue;
@@ -66,6 +69,8 @@ struct BinVisitor {
             if (norm2(d) < rc2) emit(found++, j);
           }
         }
+      }
+    }
     return found;
   }
 };
