@@ -245,6 +245,7 @@ class EngineImpl final : public Engine {
     b += bytes(p.omega) + bytes(p.torque) + bytes(history_.force) + bytes(history_.overlap);
     b += bytes(output_.slot);
     b += 5 * sizeof(int) * static_cast<std::size_t>(p.size());  // bins, incoming counts
+    b += neighbors_.scratch_bytes();
     return b;
   }
   double neighbor_seconds() const override { return neighbor_seconds_; }

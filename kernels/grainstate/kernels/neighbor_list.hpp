@@ -106,6 +106,7 @@ class NeighborList {
   // After a build: particle indices ordered by bin (and by index within a bin) — a spatial order.
   const IntView& bin_order() const { return bin_items_; }
   const Vec3& lengths_at_build() const { return L_build_; }
+  std::size_t scratch_bytes() const { return scratch_.span() * sizeof(int); }
 
   // Wraps x into the cell, bins it, and lists every pair closer than `cutoff`.
   template <class Vectors>
@@ -180,10 +181,23 @@ class NeighborList {
     const double rc2 = cutoff * cutoff;
     auto offs = offsets;
     const BinVisitor<Vectors, IntView> visit{x, bin_of, bin_start, bin_items, cell, rc2, nbx, nby, nbz};
-    Kokkos::parallel_for(
-        "grainstate::neighbors::count", Range(0, n), KOKKOS_LAMBDA(int i) {
-          offs(i) = visit(i, [](int, int) {});
-        });
+    // One visit of the bins when every row fits the scratch (row_capacity_ partners per particle, sized from
+    // the previous build's longest row); otherwise a second visit writes the rows.
+    const int cap = row_capacity_;
+    if (static_cast<std::size_t>(n) * cap > scratch_.extent(0))
+      scratch_ = IntView("gs::neighbors::scratch", static_cast<std::size_t>(n) * cap);
+    auto scratch = scratch_;
+    int longest = 0;
+    Kokkos::parallel_reduce(
+        "grainstate::neighbors::count", Range(0, n),
+        KOKKOS_LAMBDA(int i, int& m) {
+          const int n_i = visit(i, [&](int r, int j) {
+            if (r < cap) scratch(static_cast<std::size_t>(i) * cap + r) = j;
+          });
+          offs(i) = n_i;
+          m = n_i > m ? n_i : m;
+        },
+        Kokkos::Max<int>(longest));
     exclusive_scan<Space>("grainstate::neighbors::scan", offs, offs, n);
     int total = 0;
     Kokkos::deep_copy(total, Kokkos::subview(offs, n));
@@ -191,13 +205,23 @@ class NeighborList {
       neighbors = IntView("gs::neighbors::list", total + total / 8 + 16);
     }
     auto neigh = neighbors;
-    Kokkos::parallel_for(
-        "grainstate::neighbors::fill", Range(0, n), KOKKOS_LAMBDA(int i) {
-          const int base = offs(i);
-          const int n_i = visit(i, [&](int r, int j) { neigh(base + r) = j; });
-          // rows sorted by partner: contact history is carried over by merging old and new rows
-          insertion_sort(neigh, base, base + n_i);
-        });
+    // rows sorted by partner: contact history is carried over by merging old and new rows
+    if (longest <= cap) {
+      Kokkos::parallel_for(
+          "grainstate::neighbors::fill", Range(0, n), KOKKOS_LAMBDA(int i) {
+            const int base = offs(i), n_i = offs(i + 1) - base;
+            for (int r = 0; r < n_i; ++r) neigh(base + r) = scratch(static_cast<std::size_t>(i) * cap + r);
+            insertion_sort(neigh, base, base + n_i);
+          });
+    } else {
+      Kokkos::parallel_for(
+          "grainstate::neighbors::fill", Range(0, n), KOKKOS_LAMBDA(int i) {
+            const int base = offs(i);
+            const int n_i = visit(i, [&](int r, int j) { neigh(base + r) = j; });
+            insertion_sort(neigh, base, base + n_i);
+          });
+    }
+    row_capacity_ = longest + longest / 8 + 2;
     slots = total;
     index_slots(n);
     L_build_ = cell.L;
@@ -271,6 +295,8 @@ class NeighborList {
 
  private:
   IntView bin_of_, bin_count_, bin_start_, bin_items_, in_count_;
+  IntView scratch_;       // n x row_capacity_ partners of the single-visit build
+  int row_capacity_ = 0;  // 0 until the first build has measured the longest row
   Kokkos::View<double* [3], memory_space> s_build_;
   Vec3 L_build_{};
 };
