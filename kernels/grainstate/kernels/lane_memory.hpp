@@ -38,45 +38,44 @@ KOKKOS_FORCEINLINE_FUNCTION Pack gather1(const View& v, const int (&at)[kLanes])
 
 #if defined(GS_LANES_AVX512VL)
 typedef double Quad __attribute__((vector_size(32)));
-KOKKOS_FORCEINLINE_FUNCTION Quad load_row3(const double* p) { return (Quad)_mm256_maskz_loadu_pd(0x7, p); }
+// One row as four doubles: rows of three by a masked load (their fourth element is not read, and reads zero).
+template <int W>
+KOKKOS_FORCEINLINE_FUNCTION Quad load_row(const double* p) {
+  static_assert(W == 3 || W == 4, "load_row: rows of three or four");
+  if constexpr (W == 3) {
+    return (Quad)_mm256_maskz_loadu_pd(0x7, p);
+  } else {
+    Quad a;
+    __builtin_memcpy(&a, p, sizeof(Quad));
+    return a;
+  }
+}
 KOKKOS_FORCEINLINE_FUNCTION Pack join(Quad a, Quad b) { return __builtin_shufflevector(a, b, 0, 1, 2, 3, 4, 5, 6, 7); }
 
-// Rows at[0..7] of a View of rows of three, as the packs of its columns.
-template <class T>
-KOKKOS_FORCEINLINE_FUNCTION V3<Pack> gather3(const Rows<3, T>& v, const int (&at)[kLanes]) {
-  const Pack p0 = join(load_row3(v.data + 3 * at[0]), load_row3(v.data + 3 * at[1]));  // x0 y0 z0 0 x1 y1 z1 0
-  const Pack p1 = join(load_row3(v.data + 3 * at[2]), load_row3(v.data + 3 * at[3]));
-  const Pack p2 = join(load_row3(v.data + 3 * at[4]), load_row3(v.data + 3 * at[5]));
-  const Pack p3 = join(load_row3(v.data + 3 * at[6]), load_row3(v.data + 3 * at[7]));
-  const Pack xy0 = __builtin_shufflevector(p0, p1, 0, 4, 8, 12, 1, 5, 9, 13);  // x0..x3 y0..y3
-  const Pack xy1 = __builtin_shufflevector(p2, p3, 0, 4, 8, 12, 1, 5, 9, 13);  // x4..x7 y4..y7
-  const Pack z0 = __builtin_shufflevector(p0, p1, 2, 6, 10, 14, 2, 6, 10, 14);
-  const Pack z1 = __builtin_shufflevector(p2, p3, 2, 6, 10, 14, 2, 6, 10, 14);
-  return {__builtin_shufflevector(xy0, xy1, 0, 1, 2, 3, 8, 9, 10, 11),
-          __builtin_shufflevector(xy0, xy1, 4, 5, 6, 7, 12, 13, 14, 15),
-          __builtin_shufflevector(z0, z1, 0, 1, 2, 3, 8, 9, 10, 11)};
-}
-
-// Rows at[0..7] of a View of rows of four: the packs of the first three columns and of the fourth.
-KOKKOS_FORCEINLINE_FUNCTION Quad load_row4(const double* p) {
-  Quad a;
-  __builtin_memcpy(&a, p, sizeof(Quad));
-  return a;
-}
-template <class T>
-KOKKOS_FORCEINLINE_FUNCTION void gather4(const Rows<4, T>& v, const int (&at)[kLanes], V3<Pack>& xyz, Pack& w) {
-  const Pack p0 = join(load_row4(v.data + 4 * at[0]), load_row4(v.data + 4 * at[1]));  // x0 y0 z0 w0 x1 ..
-  const Pack p1 = join(load_row4(v.data + 4 * at[2]), load_row4(v.data + 4 * at[3]));
-  const Pack p2 = join(load_row4(v.data + 4 * at[4]), load_row4(v.data + 4 * at[5]));
-  const Pack p3 = join(load_row4(v.data + 4 * at[6]), load_row4(v.data + 4 * at[7]));
+// Rows at[0..7] of a View of rows of three or four, transposed: the packs of the first three columns, and
+// (w not null) of the fourth.
+template <int W, class T>
+KOKKOS_FORCEINLINE_FUNCTION V3<Pack> transpose_rows(const Rows<W, T>& v, const int (&at)[kLanes], Pack* w) {
+  const Pack p0 = join(load_row<W>(v.data + W * at[0]), load_row<W>(v.data + W * at[1]));  // x0 y0 z0 w0 x1 ..
+  const Pack p1 = join(load_row<W>(v.data + W * at[2]), load_row<W>(v.data + W * at[3]));
+  const Pack p2 = join(load_row<W>(v.data + W * at[4]), load_row<W>(v.data + W * at[5]));
+  const Pack p3 = join(load_row<W>(v.data + W * at[6]), load_row<W>(v.data + W * at[7]));
   const Pack xy0 = __builtin_shufflevector(p0, p1, 0, 4, 8, 12, 1, 5, 9, 13);  // x0..x3 y0..y3
   const Pack xy1 = __builtin_shufflevector(p2, p3, 0, 4, 8, 12, 1, 5, 9, 13);  // x4..x7 y4..y7
   const Pack zw0 = __builtin_shufflevector(p0, p1, 2, 6, 10, 14, 3, 7, 11, 15);
   const Pack zw1 = __builtin_shufflevector(p2, p3, 2, 6, 10, 14, 3, 7, 11, 15);
-  xyz = {__builtin_shufflevector(xy0, xy1, 0, 1, 2, 3, 8, 9, 10, 11),
-         __builtin_shufflevector(xy0, xy1, 4, 5, 6, 7, 12, 13, 14, 15),
-         __builtin_shufflevector(zw0, zw1, 0, 1, 2, 3, 8, 9, 10, 11)};
-  w = __builtin_shufflevector(zw0, zw1, 4, 5, 6, 7, 12, 13, 14, 15);
+  if (w) *w = __builtin_shufflevector(zw0, zw1, 4, 5, 6, 7, 12, 13, 14, 15);
+  return {__builtin_shufflevector(xy0, xy1, 0, 1, 2, 3, 8, 9, 10, 11),
+          __builtin_shufflevector(xy0, xy1, 4, 5, 6, 7, 12, 13, 14, 15),
+          __builtin_shufflevector(zw0, zw1, 0, 1, 2, 3, 8, 9, 10, 11)};
+}
+template <class T>
+KOKKOS_FORCEINLINE_FUNCTION V3<Pack> gather3(const Rows<3, T>& v, const int (&at)[kLanes]) {
+  return transpose_rows(v, at, nullptr);
+}
+template <class T>
+KOKKOS_FORCEINLINE_FUNCTION void gather4(const Rows<4, T>& v, const int (&at)[kLanes], V3<Pack>& xyz, Pack& w) {
+  xyz = transpose_rows(v, at, &w);
 }
 
 // Eight rows [a_l b_l c_l] from three columns: 24 consecutive doubles, two permutations per vector stored.
