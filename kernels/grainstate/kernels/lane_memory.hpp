@@ -27,14 +27,6 @@ template <class View, std::size_t... L>
 KOKKOS_FORCEINLINE_FUNCTION Pack gather(const View& v, const int (&at)[kLanes], int c, std::index_sequence<L...>) {
   return Pack{v(at[L], c)...};
 }
-template <class View, std::size_t... L>
-KOKKOS_FORCEINLINE_FUNCTION Pack gather1(const View& v, const int (&at)[kLanes], std::index_sequence<L...>) {
-  return Pack{v(at[L])...};
-}
-template <class View>
-KOKKOS_FORCEINLINE_FUNCTION Pack gather1(const View& v, const int (&at)[kLanes]) {
-  return gather1(v, at, LaneIndex{});
-}
 
 #if defined(GS_LANES_AVX512VL)
 typedef double Quad __attribute__((vector_size(32)));

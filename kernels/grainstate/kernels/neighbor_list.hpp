@@ -205,22 +205,17 @@ class NeighborList {
       neighbors = IntView("gs::neighbors::list", total + total / 8 + 16);
     }
     auto neigh = neighbors;
-    // rows sorted by partner: contact history is carried over by merging old and new rows
-    if (longest <= cap) {
-      Kokkos::parallel_for(
-          "grainstate::neighbors::fill", Range(0, n), KOKKOS_LAMBDA(int i) {
-            const int base = offs(i), n_i = offs(i + 1) - base;
+    const bool from_scratch = longest <= cap;
+    Kokkos::parallel_for(
+        "grainstate::neighbors::fill", Range(0, n), KOKKOS_LAMBDA(int i) {
+          const int base = offs(i), n_i = offs(i + 1) - base;
+          if (from_scratch)
             for (int r = 0; r < n_i; ++r) neigh(base + r) = scratch(static_cast<std::size_t>(i) * cap + r);
-            insertion_sort(neigh, base, base + n_i);
-          });
-    } else {
-      Kokkos::parallel_for(
-          "grainstate::neighbors::fill", Range(0, n), KOKKOS_LAMBDA(int i) {
-            const int base = offs(i);
-            const int n_i = visit(i, [&](int r, int j) { neigh(base + r) = j; });
-            insertion_sort(neigh, base, base + n_i);
-          });
-    }
+          else
+            visit(i, [&](int r, int j) { neigh(base + r) = j; });
+          // rows sorted by partner: contact history is carried over by merging old and new rows
+          insertion_sort(neigh, base, base + n_i);
+        });
     row_capacity_ = longest + longest / 8 + 2;
     slots = total;
     index_slots(n);
