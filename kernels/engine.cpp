@@ -52,6 +52,10 @@ class EngineImpl final : public Engine {
   using PRows = Rows<4>;  // x | radius, v | mass
   using OutputRows = SlotRows<Output::kWidth>;
   static constexpr bool kFriction = Law::has_friction;
+  // how the slots' forces reach the particles (contact_forces.hpp): frictional on one thread, scatter; else
+  // slot rows and a gather
+  static constexpr bool kScatter = force_sum_for<Space, Law>() == ForceSum::Scatter;
+  using Sink = std::conditional_t<kScatter, ParticleSums<kFriction>, OutputRows>;
   // list slots per work item of the pair loop: a vectorised loop on host backends, one slot per GPU thread
   static constexpr int kChunk = std::is_same<memory_space, Kokkos::HostSpace>::value ? 256 : 1;
   // particles per work item of the integrator's reductions (reducers.hpp, Chunked)
@@ -240,13 +244,9 @@ class EngineImpl final : public Engine {
     auto bytes = [](const auto& v) { return v.span() * sizeof(typename std::decay_t<decltype(v)>::value_type); };
     const auto& p = particles_;
     std::size_t b = bytes(p.x) + bytes(p.v) + bytes(p.f) + bytes(p.radius) + bytes(p.mass) + bytes(p.id);
-    b += bytes(neighbors_.offsets) + bytes(neighbors_.neighbors) + bytes(neighbors_.reduced_at_build());
-    b += bytes(neighbors_.owner) + bytes(neighbors_.in_offsets) + bytes(neighbors_.in_slots);
     b += bytes(p.omega) + bytes(p.torque) + bytes(history_.force) + bytes(history_.overlap);
     b += bytes(output_.slot);
-    b += 5 * sizeof(int) * static_cast<std::size_t>(p.size());  // bins, incoming counts
-    b += neighbors_.scratch_bytes();
-    return b;
+    return b + neighbors_.bytes();
   }
   double neighbor_seconds() const override { return neighbor_seconds_; }
 
@@ -282,6 +282,7 @@ class EngineImpl final : public Engine {
   }
 
   void size_slot_output() {
+    if constexpr (kScatter) return;  // no slot rows
     const std::size_t cap = neighbors_.neighbors.extent(0);
     if (output_.slot.extent(0) >= cap) return;
     output_.slot = decltype(output_.slot)("gs::slots::output", cap);
@@ -405,14 +406,21 @@ class EngineImpl final : public Engine {
     cell_.rate = rate;
 
     double max_d2 = 0;
-    using Drift = Chunked<KickDrift<PRows, VRows, Scalars, kFriction>, double, kParticleChunk>;
+    using Half = KickDrift<PRows, VRows, Scalars, kFriction>;
     const int n = particles_.size();
-    reduce_items<Space>("grainstate::integrate::kick_drift", Drift::work_items(n),
-                        Drift{{rows_of<4>(particles_.x), rows_of<4>(particles_.v), rows_of<3>(particles_.f),
-                               particles_.mass, rows_of<3>(neighbors_.reduced_at_build()), scale, cell_.L, dt,
-                               rows_of<3>(particles_.omega), rows_of<3>(particles_.torque), particles_.radius},
-                              n},
-                        max_d2, drift_partials_);
+    const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
+    const Half half{rows_of<4>(particles_.x), rows_of<4>(particles_.v), f, particles_.mass,
+                    rows_of<3>(neighbors_.reduced_at_build()), scale, cell_.L, dt, rows_of<3>(particles_.omega),
+                    torque, particles_.radius};
+    if constexpr (kScatter) {  // the pair loop adds into f and torque: clear them once used
+      using Drift = Chunked<Fused<Half, ClearSums<VRows, kFriction>, double>, double, kParticleChunk>;
+      reduce_items<Space>("grainstate::integrate::kick_drift", Drift::work_items(n),
+                          Drift{{half, {f, torque}}, n}, max_d2, drift_partials_);
+    } else {
+      using Drift = Chunked<Half, double, kParticleChunk>;
+      reduce_items<Space>("grainstate::integrate::kick_drift", Drift::work_items(n), Drift{half, n}, max_d2,
+                          drift_partials_);
+    }
     max_d2 = max_d2 > 0.0 ? max_d2 : 0.0;
     if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
     if (full) compute_forces<true>();
@@ -427,12 +435,12 @@ class EngineImpl final : public Engine {
     Kokkos::Profiling::pushRegion("grainstate::contacts");
     const int slots = neighbors_.slots;
     PairStats stats;
-    using Kernel = PairForces<Law, PRows, VRows, Scalars, IntView, HistoryColumns, OutputRows, Full, kChunk>;
+    using Kernel = PairForces<Law, PRows, VRows, Scalars, IntView, HistoryColumns, Sink, Full, kChunk>;
     reduce_items<Space>(kFriction ? "grainstate::contacts::hertz_mindlin" : "grainstate::contacts::hertz",
                         (slots + kChunk - 1) / kChunk,
                         Kernel{law_, cell_, rows_of<4>(particles_.x), rows_of<4>(particles_.v),
                                rows_of<3>(particles_.omega), particles_.radius, particles_.mass, neighbors_.owner,
-                               neighbors_.neighbors, columns_of(history_), rows_of(output_), report_.dt, slots},
+                               neighbors_.neighbors, columns_of(history_), sink(), report_.dt, slots},
                         stats, pair_partials_);
     if constexpr (kFriction) {
       report_.friction_work += stats.sum[kFrictionWork];
@@ -458,20 +466,33 @@ class EngineImpl final : public Engine {
     }
   }
 
+  Sink sink() const {
+    if constexpr (kScatter) return {rows_of<3>(particles_.f), rows_of<3>(particles_.torque)};
+    else return rows_of(output_);
+  }
+
   void kick(double dt) {
     KickStats stats;
-    using Gather = GatherForces<VRows, Scalars, IntView, OutputRows, kFriction>;
     using Half = Kick<PRows, VRows, Scalars, kFriction>;
-    using Pass = Chunked<Fused<Gather, Half, KickStats>, KickStats, kParticleChunk>;
     const int n = particles_.size();
     const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
-    reduce_items<Space>("grainstate::integrate::gather_kick", Pass::work_items(n),
-                        Pass{{Gather{f, torque, particles_.radius, neighbors_.offsets, neighbors_.in_offsets,
-                                     neighbors_.in_slots, rows_of(output_)},
-                              Half{rows_of<4>(particles_.v), f, particles_.mass, dt, rows_of<3>(particles_.omega),
-                                   torque, particles_.radius}},
-                             n},
-                        stats, kick_partials_);
+    const Half half{rows_of<4>(particles_.v), f, particles_.mass, dt, rows_of<3>(particles_.omega), torque,
+                    particles_.radius};
+    if constexpr (kScatter) {  // the sums are in f and torque already
+      using Finish = ScaleCouples<VRows, Scalars, kFriction>;
+      using Pass = Chunked<Fused<Finish, Half, KickStats>, KickStats, kParticleChunk>;
+      reduce_items<Space>("grainstate::integrate::gather_kick", Pass::work_items(n),
+                          Pass{{Finish{torque, particles_.radius}, half}, n}, stats, kick_partials_);
+    } else {
+      using Gather = GatherForces<VRows, Scalars, IntView, OutputRows, kFriction>;
+      using Pass = Chunked<Fused<Gather, Half, KickStats>, KickStats, kParticleChunk>;
+      reduce_items<Space>("grainstate::integrate::gather_kick", Pass::work_items(n),
+                          Pass{{Gather{f, torque, particles_.radius, neighbors_.offsets, neighbors_.in_offsets,
+                                       neighbors_.in_slots, rows_of(output_)},
+                                half},
+                               n},
+                          stats, kick_partials_);
+    }
     const double V = cell_.volume();
     double ke = 0;
     for (int k = 0; k < 6; ++k) report_.stress[k] = (contact_virial_[k] + stats.sum[k]) / V;
@@ -555,7 +576,7 @@ class EngineImpl final : public Engine {
   EngineConfig config_;
   Law law_;
   Particles particles_;
-  NeighborList<Space> neighbors_;
+  NeighborList<Space> neighbors_{kScatter ? IncomingSlots::Skip : IncomingSlots::Index};
   History history_;
   Output output_;
   // per-work-item values of the time step's reductions (reducers.hpp, reduce_items)

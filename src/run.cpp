@@ -248,21 +248,43 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
     return cc;
   };
 
+  // The equilibrium criteria at the last check, each as value / tolerance (<= 1: met): what a stage that
+  // exhausts its steps reports.
+  struct Unmet {
+    double force = 0, torque = 0, stress = 0, kinetic = 0;
+    std::string describe() const {
+      std::string out;
+      auto add = [&](double ratio, const char* what, const char* key) {
+        if (ratio > 1.0) out += fmt::format("{}{} at {:.3g} x equilibrium.{}", out.empty() ? "" : "; ", what, ratio, key);
+      };
+      add(force, "max net force", "force_tolerance");
+      add(torque, "max net torque", "force_tolerance");
+      add(stress, "stress deviation", "stress_tolerance");
+      add(kinetic, "kinetic energy of loaded particles", "kinetic_tolerance");
+      return out;
+    }
+  } unmet;
   // Steps until equilibrium (Agnolin-Roux) under stress control to `sigma`, or until step `last`.
   auto equilibrate = [&](const StageParams& stage, const std::array<double, 3>& sigma, std::size_t k,
                          std::int64_t first, std::int64_t last) {
+    unmet = Unmet{};
     while (engine->report().step < last) {
       const auto& r = engine->advance(std::min<std::int64_t>(eq.check_interval, last - engine->report().step));
       // Only the controlled components: an orthorhombic cell cannot relax shear stresses, which a finite
       // random packing carries at the level of its fluctuations (reported, not tested).
       bool stress_ok = true;
-      for (int a = 0; a < 3; ++a)
+      double deviation = 0;
+      for (int a = 0; a < 3; ++a) {
         stress_ok = stress_ok && std::fabs(r.stress[a] - sigma[a]) <= eq.stress_tolerance * target;
+        deviation = std::max(deviation, std::fabs(r.stress[a] - sigma[a]) / target);
+      }
       const double force_ratio = r.max_force / (sc.d_mean * sc.d_mean * target);
       const double torque_ratio = r.max_torque / (sc.d_mean * sc.d_mean * sc.d_mean * target);
       const bool force_ok = force_ratio <= eq.force_tolerance && torque_ratio <= eq.force_tolerance;
       // free-flying rattlers carry no force and do not count
       const bool kinetic_ok = r.contacts > 0 && r.loaded_kinetic_energy <= eq.kinetic_tolerance * r.elastic_energy;
+      unmet = {force_ratio / eq.force_tolerance, torque_ratio / eq.force_tolerance, deviation / eq.stress_tolerance,
+               r.elastic_energy > 0 ? r.loaded_kinetic_energy / (eq.kinetic_tolerance * r.elastic_energy) : HUGE_VAL};
       const bool done = stress_ok && force_ok && kinetic_ok;
       after_steps(stage, r, done, k, first);
       if (done) return true;
@@ -440,6 +462,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
         engine->set_time_step(stable_time_step(scene, initial.particles, target, engine->report().max_contact_frequency));
       sr.equilibrium = equilibrate(stage, {target, target, target}, k, first, first + stage.max_steps);
       sr.steps = engine->report().step - first;
+      if (!sr.equilibrium) sj["unmet"] = unmet.describe();
     }
     sr.wall_seconds = seconds_since(t_stage);
     if (opt.progress) {
@@ -448,6 +471,9 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
                          : sr.equilibrium       ? (stage.type == "shake" ? "collision target reached" : "equilibrium reached")
                                                 : "step budget (max_steps) exhausted WITHOUT reaching its goal";
       fmt::print(stderr, "[{}] {} after {} steps ({:.1f} s)\n", stage.name, what, sr.steps, sr.wall_seconds);
+      if (sj.contains("unmet"))
+        fmt::print(stderr, "[{}] unmet at the last check: {} (raise stages.{}.max_steps, or the tolerance named)\n",
+                   stage.name, sj["unmet"].get<std::string>(), k);
     }
     sj["steps"] = sr.steps;
     sj["equilibrium"] = sr.equilibrium;

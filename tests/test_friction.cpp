@@ -2,6 +2,7 @@
 // rolling, the mu = 0 limit, and contact history across neighbour-list rebuilds.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -400,9 +401,10 @@ INSTANTIATE_TEST_SUITE_P(Backends, SortBackend, ::testing::ValuesIn(gs::availabl
 
 namespace {
 
-// Every particle sums its contact forces from the list slots in one fixed order (no scatter, no atomics),
-// so at a prescribed strain rate — where no reduced quantity feeds back into the motion — the trajectory
-// is the same bit for bit on every backend and at any thread count, frictional and frictionless.
+// Every particle sums its contact forces in one fixed order: from slot rows by a gather (no atomics), or, in
+// the one-thread frictional engine, added in the pair loop in that same order (contact_forces.hpp,
+// ParticleSums). So at a prescribed strain rate — where no reduced quantity feeds back into the motion — the
+// trajectory is the same bit for bit on every backend and at any thread count, frictional and frictionless.
 class InvarianceBackend : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(InvarianceBackend, TrajectoryIsBitwiseTheSerialOne) {
@@ -437,6 +439,23 @@ TEST_P(InvarianceBackend, TrajectoryIsBitwiseTheSerialOne) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, InvarianceBackend, ::testing::ValuesIn(gs::available_backends()));
+
+// The one-thread scatter keeps no slot rows (six doubles per slot) and no incoming-slot index (one int per
+// slot and per particle): the serial frictional engine holds that much less than a gathering one.
+TEST(ForceSum, SerialFrictionalEngineHoldsNoSlotRows) {
+  const auto backends = gs::available_backends();
+  if (std::find(backends.begin(), backends.end(), "openmp") == backends.end() ||
+      std::find(backends.begin(), backends.end(), "serial") == backends.end())
+    GTEST_SKIP() << "needs the serial and openmp backends";
+  const auto s = squeezed(300, 23);
+  auto serial = gs::make_engine(s, cfg("serial", 0.3, gs::ContactModel::Auto));
+  auto openmp = gs::make_engine(s, cfg("openmp", 0.3, gs::ContactModel::Auto));
+  serial->advance(20);
+  openmp->advance(20);
+  const auto slots = static_cast<std::size_t>(serial->snapshot().contacts.size());  // a lower bound
+  EXPECT_GE(openmp->device_bytes(), serial->device_bytes() + slots * (6 * sizeof(double) + sizeof(int)) +
+                                        s.particles.size() * sizeof(int));
+}
 
 }  // namespace
 

@@ -10,6 +10,7 @@
 #include "grainstate/initial.hpp"
 #include "grainstate/io.hpp"
 #include "grainstate/kernels/engine.hpp"
+#include "grainstate/run.hpp"
 #include "testing_samples.hpp"
 #include "grainstate/scene.hpp"
 
@@ -272,6 +273,31 @@ TEST(Scene, StageKeysAreValidated) {
   EXPECT_NE(error_of("[[stages]]\ntype = \"dilate\"\nfactor = 0.9\n").find("stages.0.factor"), std::string::npos);
   EXPECT_NE(error_of("[[stages]]\npressure = [1e4, -2]\n").find("stages.0.pressure"), std::string::npos);
   EXPECT_NE(error_of("[[stages]]\ntype = \"shake\"\npressure = [1e4]\n").find("stages.0.pressure"), std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+// A compress stage that runs out of steps says which equilibrium criteria it missed, naming their keys.
+TEST(Run, ExhaustedStageNamesTheUnmetCriteria) {
+  auto scene = gs::parse_scene(R"(
+[sample]
+particles = 60
+solid_fraction = 0.3
+[[stages]]
+pressure = 1e4
+max_steps = 200
+)",
+                               "short.toml");
+  gs::RunOptions opt;
+  opt.progress = false;
+  const auto r = gs::run_scene(scene, opt);
+  ASSERT_FALSE(r.equilibrium);
+  const auto& st = r.summary.at("stages").at(0);
+  ASSERT_TRUE(st.contains("unmet"));
+  const std::string unmet = st.at("unmet").get<std::string>();
+  EXPECT_NE(unmet.find("equilibrium.stress_tolerance"), std::string::npos) << unmet;
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #pragma once
 // Velocity Verlet in a deforming periodic cell. Velocities are fluctuations about the affine flow
 // rate ⊙ x; positions are remapped affinely when the cell changes (x -> x ⊙ L_new / L_old).
+#include <type_traits>
+
 #include "grainstate/kernels/cell.hpp"
 #include "grainstate/kernels/reducers.hpp"
 
@@ -92,15 +94,34 @@ struct Kick {
   }
 };
 
-// Two per-particle passes in one launch: first(i), then second(i, value) (e.g. the force gather, then the
-// second half kick, which reads the force just gathered while it is in cache).
+// Zeroes a particle's force and (Spin) torque rows once the first half kick has used them: with ParticleSums
+// (contact_forces.hpp) the pair loop adds into them.
+template <class Vectors, bool Spin>
+struct ClearSums {
+  Vectors f, torque;
+  KOKKOS_INLINE_FUNCTION void operator()(int i) const {
+    store3(f, i, Vec3{});
+    if constexpr (Spin) store3(torque, i, Vec3{});
+  }
+};
+
+// f(i, value) for a reducing pass, f(i) for a plain one.
+template <class F, class Value>
+KOKKOS_INLINE_FUNCTION void apply_at(const F& f, int i, Value& acc) {
+  if constexpr (std::is_invocable<const F&, int, Value&>::value) f(i, acc);
+  else f(i);
+}
+
+// Two per-particle passes in one launch, first then second, either of them reducing into the value or not
+// (e.g. the force gather, then the second half kick, which reads the force just gathered while it is in cache;
+// the first half kick, then ClearSums).
 template <class First, class Second, class Value>
 struct Fused {
   First first;
   Second second;
   KOKKOS_INLINE_FUNCTION void operator()(int i, Value& acc) const {
-    first(i);
-    second(i, acc);
+    apply_at(first, i, acc);
+    apply_at(second, i, acc);
   }
 };
 

@@ -75,9 +75,15 @@ struct BinVisitor {
   }
 };
 
+// Whether the list also indexes, per particle, the slots in which it is the partner (GatherForces needs
+// them; the one-thread scatter, ParticleSums, does not).
+enum class IncomingSlots { Index, Skip };
+
 template <class Space>
 class NeighborList {
  public:
+  explicit NeighborList(IncomingSlots incoming = IncomingSlots::Index) : incoming_(incoming) {}
+
   using memory_space = typename Space::memory_space;
   using IntView = Kokkos::View<int*, memory_space>;
 
@@ -85,7 +91,7 @@ class NeighborList {
   IntView neighbors;  // offsets(N) entries (partner j > i of each slot)
   IntView owner;      // i of each slot
   IntView in_offsets; // N + 1: slots in which particle j is the partner,
-  IntView in_slots;   //   in_slots(in_offsets(j) .. in_offsets(j + 1)), ascending
+  IntView in_slots;   //   in_slots(in_offsets(j) .. in_offsets(j + 1)), ascending (IncomingSlots::Index)
   int slots = 0;      // offsets(N)
   double cutoff = 0;  // centre distance below which a pair is listed
   double skin = 0;    // cutoff - largest contact distance
@@ -106,7 +112,14 @@ class NeighborList {
   // After a build: particle indices ordered by bin (and by index within a bin) — a spatial order.
   const IntView& bin_order() const { return bin_items_; }
   const Vec3& lengths_at_build() const { return L_build_; }
-  std::size_t scratch_bytes() const { return scratch_.span() * sizeof(int); }
+  // Memory held, all Views (the rows, the slot index, the bins, the build's scratch).
+  std::size_t bytes() const {
+    std::size_t b = s_build_.span() * sizeof(double);
+    for (const IntView* v : {&offsets, &neighbors, &owner, &in_offsets, &in_slots, &bin_of_, &bin_count_,
+                             &bin_start_, &bin_items_, &in_count_, &scratch_})
+      b += v->span() * sizeof(int);
+    return b;
+  }
 
   // Wraps x into the cell, bins it, and lists every pair closer than `cutoff`.
   template <class Vectors>
@@ -251,20 +264,26 @@ class NeighborList {
     skin = sk;
   }
 
-  // Owner of every slot and the incoming slots of every particle (count -> scan -> fill, rows sorted).
+  // Owner of every slot and (IncomingSlots::Index) the incoming slots of every particle (count -> scan -> fill,
+  // rows sorted).
   void index_slots(int n) {
     using Range = Kokkos::RangePolicy<Space>;
-    if (owner.extent(0) < neighbors.extent(0)) {
-      owner = IntView("gs::neighbors::owner", neighbors.extent(0));
-      in_slots = IntView("gs::neighbors::in_slots", neighbors.extent(0));
+    auto offs = offsets;
+    auto neigh = neighbors;
+    if (owner.extent(0) < neighbors.extent(0)) owner = IntView("gs::neighbors::owner", neighbors.extent(0));
+    auto own = owner;
+    if (incoming_ == IncomingSlots::Skip) {
+      Kokkos::parallel_for(
+          "grainstate::neighbors::owners", Range(0, n), KOKKOS_LAMBDA(int i) {
+            for (int k = offs(i); k < offs(i + 1); ++k) own(k) = i;
+          });
+      return;
     }
+    if (in_slots.extent(0) < neighbors.extent(0)) in_slots = IntView("gs::neighbors::in_slots", neighbors.extent(0));
     if (static_cast<int>(in_offsets.extent(0)) != n + 1) {
       in_offsets = IntView("gs::neighbors::in_offsets", n + 1);
       in_count_ = IntView("gs::neighbors::in_count", n + 1);
     }
-    auto offs = offsets;
-    auto neigh = neighbors;
-    auto own = owner;
     auto count = in_count_;
     auto in_offs = in_offsets;
     auto in = in_slots;
@@ -289,6 +308,7 @@ class NeighborList {
   }
 
  private:
+  IncomingSlots incoming_;
   IntView bin_of_, bin_count_, bin_start_, bin_items_, in_count_;
   IntView scratch_;       // n x row_capacity_ partners of the single-visit build
   int row_capacity_ = 0;  // 0 until the first build has measured the longest row

@@ -26,6 +26,14 @@ struct Rows {
     (void)i;
 #endif
   }
+  // The same for a row that is about to be updated (read, then written).
+  KOKKOS_INLINE_FUNCTION void prefetch_for_update(int i) const {
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(__CUDA_ARCH__) && !defined(__HIP_DEVICE_COMPILE__)
+    __builtin_prefetch(data + W * i, 1, 3);
+#else
+    (void)i;
+#endif
+  }
 };
 
 // The columns of a LayoutLeft View<T*[W]>: element (k, c) at data[k + stride c]. Consecutive slots of one
