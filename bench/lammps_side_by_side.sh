@@ -29,19 +29,26 @@ command -v lmp > /dev/null || { echo "lammps_side_by_side: no lmp (Debian packag
 [ -x "$bench" ] || { echo "lammps_side_by_side: build first (bash tools/setup.sh)" >&2; exit 1; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-if [ "$ranks" = 1 ]; then backend=serial; else backend=openmp; fi
+# One rank / one thread: both codes on core 0 (the two cores of a shared machine can differ by 1.5x for
+# minutes: measured here, `taskset -c 0` against `-c 1`), so that the ratio compares the codes, not the cores.
+if [ "$ranks" = 1 ]; then
+  backend=serial
+  if command -v taskset > /dev/null; then pin=(taskset -c 0) bind=none; else pin=() bind=core; fi
+else
+  backend=openmp pin=() bind=core
+fi
 [[ "$repeat" =~ ^[1-9][0-9]*$ ]] || { echo "lammps_side_by_side: --repeat must be a positive integer (got '$repeat')" >&2; exit 1; }
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl_vader_single_copy_mechanism=none
 # one timed grainstate run of one size: "beads particle-steps/s" (beads: the tiled packing's, the nearest
 # 4096 m^3); it also writes that packing's LAMMPS data file
 grainstate_run() {
-  OMP_NUM_THREADS=$ranks "$bench" --friction 0.3 --steps "$steps" --sizes "$1" --backends $backend \
+  OMP_NUM_THREADS=$ranks "${pin[@]}" "$bench" --friction 0.3 --steps "$steps" --sizes "$1" --backends $backend \
     --lammps "$work" --packing "$work/base.h5" > "$work/grainstate.md" 2>> "$work/grainstate.err" ||
     { cat "$work/grainstate.err" >&2; exit 1; }
   awk -F'|' '$2 + 0 > 0 { gsub(/ /, "", $2); gsub(/ /, "", $9); print $2, $9 }' "$work/grainstate.md" | tail -1
 }
 lammps_run() {
-  mpirun -np "$ranks" --bind-to core lmp -in "$root/bench/lammps/in.side_by_side" -var data "$work/packing_$1.data" \
+  "${pin[@]}" mpirun -np "$ranks" --bind-to "$bind" lmp -in "$root/bench/lammps/in.side_by_side" -var data "$work/packing_$1.data" \
     -var steps "$steps" -log "$work/log_$1.lammps" -screen none
   # "Loop time of T on R procs for S steps with N atoms" of the last (timed) run
   t=$(grep "^Loop time" "$work/log_$1.lammps" | tail -1 | awk '{print $4}')

@@ -86,13 +86,13 @@ struct TangentialHistory {
 };
 
 // Where the pair loop puts each slot's force F (on j from i) and, Spin, its couple C = n x F_T (torque on
-// i -r_i C, on j -r_j C). Two sinks, chosen per execution space at compile time (ForceSum below):
+// i -r_i C, on j -r_j C). Two sinks, chosen per execution space and law at compile time (ForceSum below):
 //  - SlotRows (any thread count): one row per slot, [F] or [F C]; GatherForces then sums every particle's
 //    incoming slots and its own, in list order. No scatter, no atomics, the same bits at any thread count.
-//  - ParticleSums (one thread: the Serial backend, frictional laws): adds F and C into both particles' force and couple rows
-//    at once, slot after slot. Each particle then receives its incoming slots (all have smaller indices: their
-//    owners precede it) and then its own, in list order: the gather's order, so the same bits as SlotRows,
-//    without writing, re-reading or indexing a row per slot (-48 B of slot rows per slot, frictional).
+//  - ParticleSums (one thread: the Serial backend, frictional laws): adds F and C into both particles' force
+//    and couple rows at once, slot after slot. Each particle then receives its incoming slots (all have
+//    smaller indices: their owners precede it) and then its own, in list order: the gather's order, so the
+//    same bits as SlotRows, without writing, re-reading or indexing a row per slot (48 B per slot).
 template <class MemSpace, bool Spin>
 struct SlotOutput {
   static constexpr int kForce = 0, kCouple = 3, kWidth = Spin ? 6 : 3;
