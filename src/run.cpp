@@ -252,8 +252,9 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   // exhausts its steps reports.
   struct Unmet {
     double force = 0, torque = 0, stress = 0, kinetic = 0;
+    bool no_contacts = false;  // the kinetic criterion needs particles in contact
     std::string describe() const {
-      std::string out;
+      std::string out = no_contacts ? "no contacts at all" : "";
       auto add = [&](double ratio, const char* what, const char* key) {
         if (ratio > 1.0) out += fmt::format("{}{} at {:.3g} x equilibrium.{}", out.empty() ? "" : "; ", what, ratio, key);
       };
@@ -284,7 +285,8 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
       // free-flying rattlers carry no force and do not count
       const bool kinetic_ok = r.contacts > 0 && r.loaded_kinetic_energy <= eq.kinetic_tolerance * r.elastic_energy;
       unmet = {force_ratio / eq.force_tolerance, torque_ratio / eq.force_tolerance, deviation / eq.stress_tolerance,
-               r.elastic_energy > 0 ? r.loaded_kinetic_energy / (eq.kinetic_tolerance * r.elastic_energy) : HUGE_VAL};
+               r.elastic_energy > 0 ? r.loaded_kinetic_energy / (eq.kinetic_tolerance * r.elastic_energy) : 0.0,
+               r.contacts == 0};
       const bool done = stress_ok && force_ok && kinetic_ok;
       after_steps(stage, r, done, k, first);
       if (done) return true;

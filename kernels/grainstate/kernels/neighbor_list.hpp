@@ -272,29 +272,26 @@ class NeighborList {
     auto neigh = neighbors;
     if (owner.extent(0) < neighbors.extent(0)) owner = IntView("gs::neighbors::owner", neighbors.extent(0));
     auto own = owner;
-    if (incoming_ == IncomingSlots::Skip) {
-      Kokkos::parallel_for(
-          "grainstate::neighbors::owners", Range(0, n), KOKKOS_LAMBDA(int i) {
-            for (int k = offs(i); k < offs(i + 1); ++k) own(k) = i;
-          });
-      return;
-    }
-    if (in_slots.extent(0) < neighbors.extent(0)) in_slots = IntView("gs::neighbors::in_slots", neighbors.extent(0));
-    if (static_cast<int>(in_offsets.extent(0)) != n + 1) {
-      in_offsets = IntView("gs::neighbors::in_offsets", n + 1);
-      in_count_ = IntView("gs::neighbors::in_count", n + 1);
+    const bool index_incoming = incoming_ == IncomingSlots::Index;
+    if (index_incoming) {
+      if (in_slots.extent(0) < neighbors.extent(0)) in_slots = IntView("gs::neighbors::in_slots", neighbors.extent(0));
+      if (static_cast<int>(in_offsets.extent(0)) != n + 1) {
+        in_offsets = IntView("gs::neighbors::in_offsets", n + 1);
+        in_count_ = IntView("gs::neighbors::in_count", n + 1);
+      }
+      Kokkos::deep_copy(in_count_, 0);
     }
     auto count = in_count_;
     auto in_offs = in_offsets;
     auto in = in_slots;
-    Kokkos::deep_copy(count, 0);
     Kokkos::parallel_for(
         "grainstate::neighbors::owners", Range(0, n), KOKKOS_LAMBDA(int i) {
           for (int k = offs(i); k < offs(i + 1); ++k) {
             own(k) = i;
-            Kokkos::atomic_add(&count(neigh(k)), 1);
+            if (index_incoming) Kokkos::atomic_add(&count(neigh(k)), 1);
           }
         });
+    if (!index_incoming) return;
     exclusive_scan<Space>("grainstate::neighbors::in_scan", count, in_offs, n);
     Kokkos::deep_copy(count, 0);
     Kokkos::parallel_for(
