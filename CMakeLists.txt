@@ -1,4 +1,4 @@
-cmake_minimum_required(VERSION 3.16)
+cmake_minimum_required(VERSION 3.18)
 project(grainstate VERSION 0.1.0 LANGUAGES C CXX)
 
 # ---- options (ArborX style: one place, documented) -------------------------------------------
@@ -37,6 +37,30 @@ message(STATUS "grainstate: Kokkos ${Kokkos_VERSION} devices: ${Kokkos_DEVICES}"
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-fno-math-errno> $<$<COMPILE_LANGUAGE:CXX>:-ffp-contract=off>)
 endif()
+# CUDA builds with nvcc_wrapper as the C++ compiler (README): nvcc contracts device arithmetic into fused
+# multiply-adds unless told not to; --fmad=false gives the device kernels the host's rounding of the contact
+# law (reductions still sum in another order on a GPU). Only the files that include Kokkos go through nvcc;
+# gs_compile_on_host() sends the rest straight to the host compiler (nvcc_wrapper --host-only): nvcc's front
+# end rejects some of toml++'s generic lambdas, and host code gains nothing from it.
+get_filename_component(GS_CXX_NAME "${CMAKE_CXX_COMPILER}" NAME)
+set(GS_NVCC_WRAPPER OFF)
+if("CUDA" IN_LIST Kokkos_DEVICES AND GS_CXX_NAME STREQUAL "nvcc_wrapper")
+  set(GS_NVCC_WRAPPER ON)
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:--fmad=false>)
+endif()
+# gs_compile_on_host(<target> [DEVICE <sources that include Kokkos>]): the other sources of <target> skip nvcc.
+function(gs_compile_on_host target)
+  cmake_parse_arguments(A "" "" "DEVICE" ${ARGN})
+  if(NOT GS_NVCC_WRAPPER)
+    return()
+  endif()
+  get_target_property(sources ${target} SOURCES)
+  foreach(s IN LISTS sources)
+    if(NOT s IN_LIST A_DEVICE)
+      set_property(SOURCE ${s} APPEND PROPERTY COMPILE_OPTIONS --host-only)
+    endif()
+  endforeach()
+endfunction()
 set(GS_NATIVE "")
 if(GRAINSTATE_NATIVE AND NOT ("CUDA" IN_LIST Kokkos_DEVICES) AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   set(GS_NATIVE -march=native)
@@ -89,6 +113,7 @@ if(GRAINSTATE_CHOLMOD)
   endif()
 endif()
 target_compile_options(gs_analysis PRIVATE ${GS_WARN})
+gs_compile_on_host(gs_analysis)
 
 # ---- application: scenes, run loop, IO at the edges, CLI --------------------------------------
 add_library(gs_app
@@ -107,6 +132,7 @@ target_link_libraries(gs_app PUBLIC gs_kernels gs_analysis tomlplusplus::tomlplu
 target_include_directories(gs_app PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_options(gs_app PRIVATE ${GS_WARN})
 target_link_libraries(gs_app PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
+gs_compile_on_host(gs_app)
 
 add_executable(grainstate src/main.cpp)
 target_link_libraries(grainstate PRIVATE gs_app CLI11::CLI11)

@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "grainstate/io.hpp"
 #include "grainstate/kernels/errors.hpp"
@@ -135,7 +136,15 @@ int main(int argc, char** argv) {
   std::vector<char*> kargv;
   for (auto& s : kargs) kargv.push_back(s.data());
   int kargc = static_cast<int>(kargv.size());
-  Kokkos::ScopeGuard kokkos(kargc, kargv.data());
+  // Kokkos starts every backend it was built with: a CUDA build needs a usable GPU even for --backend serial.
+  std::optional<Kokkos::ScopeGuard> kokkos;
+  try {
+    kokkos.emplace(kargc, kargv.data());
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "error: cannot start Kokkos {}.{}.{}: {}\n", KOKKOS_VERSION / 10000, KOKKOS_VERSION / 100 % 100,
+               KOKKOS_VERSION % 100, e.what());
+    return 1;
+  }
 
   try {
     if (*backends) {

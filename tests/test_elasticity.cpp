@@ -6,6 +6,7 @@
 
 #include "grainstate/analysis/elasticity.hpp"
 #include "grainstate/analysis/measurements.hpp"
+#include "testing_paths.hpp"
 #include "testing_samples.hpp"
 
 namespace {

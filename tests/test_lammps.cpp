@@ -13,6 +13,7 @@
 #include "grainstate/initial.hpp"
 #include "grainstate/io.hpp"
 #include "grainstate/kernels/engine.hpp"
+#include "testing_paths.hpp"
 #include "testing_samples.hpp"
 
 namespace {

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "testing_paths.hpp"
 #include "testing_samples.hpp"
 
 namespace fs = std::filesystem;

@@ -13,6 +13,7 @@
 #include "grainstate/run.hpp"
 #include "testing_samples.hpp"
 #include "grainstate/scene.hpp"
+#include "testing_paths.hpp"
 
 namespace fs = std::filesystem;
 

@@ -10,6 +10,7 @@
 #include "grainstate/io.hpp"
 #include "grainstate/run.hpp"
 #include "grainstate/scene.hpp"
+#include "testing_paths.hpp"
 
 namespace gs::testing {
 

@@ -39,31 +39,33 @@ struct ParticleViews {
   // engine sorts only between the drift and the next force evaluation, which recomputes them.
   template <class IntView>
   void permute(const IntView& perm) {
-    using Range = Kokkos::RangePolicy<Space>;
-    const int n = size();
-    auto permute_vectors = [&](auto& a, const char* label) {
-      using V = std::decay_t<decltype(a)>;
-      V out(std::string(label), n);
-      const V in = a;
-      constexpr int width = static_cast<int>(V::static_extent(1));
-      Kokkos::parallel_for("grainstate::sort::vectors", Range(0, n), KOKKOS_LAMBDA(int i) {
-        for (int c = 0; c < width; ++c) out(i, c) = in(perm(i), c);
-      });
-      a = out;
-    };
-    auto permute_scalars = [&](auto& a, const char* label) {
-      using V = std::decay_t<decltype(a)>;
-      V out(std::string(label), n);
-      const V in = a;
-      Kokkos::parallel_for("grainstate::sort::scalars", Range(0, n), KOKKOS_LAMBDA(int i) { out(i) = in(perm(i)); });
-      a = out;
-    };
-    permute_vectors(x, "gs::x");
-    permute_vectors(v, "gs::v");
-    if (rotations()) permute_vectors(omega, "gs::omega");
-    permute_scalars(radius, "gs::radius");
-    permute_scalars(mass, "gs::mass");
-    permute_scalars(id, "gs::id");
+    permuted(x, perm, "gs::x");
+    permuted(v, perm, "gs::v");
+    if (rotations()) permuted(omega, perm, "gs::omega");
+    permuted(radius, perm, "gs::radius");
+    permuted(mass, perm, "gs::mass");
+    permuted(id, perm, "gs::id");
+  }
+
+  // out(i) = in(perm(i)), row by row (a named functor: CUDA allows no device lambda inside a generic one).
+  template <class V, class IntView>
+  struct Permuted {
+    V out, in;
+    IntView perm;
+    KOKKOS_INLINE_FUNCTION void operator()(int i) const {
+      if constexpr (std::is_same<typename V::data_type, typename V::value_type*>::value) {
+        out(i) = in(perm(i));
+      } else {
+        for (int c = 0; c < static_cast<int>(V::static_extent(1)); ++c) out(i, c) = in(perm(i), c);
+      }
+    }
+  };
+  template <class V, class IntView>
+  void permuted(V& a, const IntView& perm, const char* label) {
+    V out(std::string(label), size());
+    Kokkos::parallel_for("grainstate::sort", Kokkos::RangePolicy<Space>(0, size()),
+                         Permuted<V, IntView>{out, a, perm});
+    a = out;
   }
 
   void upload(const ParticleData& p, bool with_rotations) {

@@ -17,7 +17,11 @@ struct Rows {
   using const_type = Rows<W, const T>;
   T* data = nullptr;
   KOKKOS_INLINE_FUNCTION T& operator()(int i, int c) const { return data[W * i + c]; }
-  KOKKOS_INLINE_FUNCTION operator const_type() const { return {data}; }
+  // Rows<W, T> -> Rows<W, const T> (not declared for rows that are const already: it would convert to itself).
+  template <class U = T, std::enable_if_t<!std::is_const<U>::value, int> = 0>
+  KOKKOS_INLINE_FUNCTION operator Rows<W, const U>() const {
+    return {data};
+  }
   // A hint that row i is read soon (host: a software prefetch into cache; devices: nothing).
   KOKKOS_INLINE_FUNCTION void prefetch(int i) const {
 #if (defined(__GNUC__) || defined(__clang__)) && !defined(__CUDA_ARCH__) && !defined(__HIP_DEVICE_COMPILE__)
