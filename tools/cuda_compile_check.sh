@@ -8,7 +8,7 @@
 # (nvcc_wrapper, host-only sources, --fmad=false) works. What it cannot: run anything; a GPU is needed for that.
 #
 # The Kokkos it builds against is compile-only: Debian's Kokkos 3.4 (the trilinos source package that
-# tools/provision.sh fetches) predates CUDA 13, and three small edits let it compile there: nvcc_wrapper's
+# tools/kokkos_source.sh fetches) predates CUDA 13, and three small edits let it compile there: nvcc_wrapper's
 # default architecture (CUDA 13 dropped sm_35), Kokkos' CUDA half type (cuda_fp16 changed; Kokkos then uses
 # its portable half type), and cudaMemPrefetchAsync's CUDA 13 signature. Real CUDA builds use a Kokkos >= 4.7
 # (README). The check's Kokkos goes to $GRAINSTATE_DEPS/kokkos-cuda-check, the build to build-cuda-check/.
@@ -19,6 +19,8 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$here"
 say() { echo "[cuda-check] $*" >&2; }
+as_root() { if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi; }
+source tools/kokkos_source.sh
 
 nvcc_bin="$(command -v nvcc || true)"
 [ -n "$nvcc_bin" ] || { [ -x /usr/local/cuda/bin/nvcc ] && nvcc_bin=/usr/local/cuda/bin/nvcc; } || true
@@ -35,16 +37,14 @@ ARCH="${GRAINSTATE_CUDA_ARCH:-AMPERE80}"
 BUILD="${GRAINSTATE_CUDA_CHECK_DIR:-build-cuda-check}"
 export NVCC_WRAPPER_DEFAULT_COMPILER="${NVCC_WRAPPER_DEFAULT_COMPILER:-g++}"
 
-env -u Kokkos_ROOT bash tools/provision.sh   # Debian packages and the trilinos source tarball
+env -u Kokkos_ROOT bash tools/provision.sh   # Debian packages (and the OpenMP Kokkos, if missing)
 
 if [ ! -f "$PREFIX/.grainstate-ok-$ARCH" ]; then
   say "building a compile-only Kokkos 3.4 (CUDA $ARCH + Serial) into $PREFIX"
   work="$DEPS/src"
+  kokkos_source "$work" kokkos-cuda-src
   cd "$work"
-  tarball=$(ls trilinos_*.orig.tar.* | head -n1)
-  top=$( (tar -tf "$tarball" 2>/dev/null || true) | head -n1 | cut -d/ -f1)
-  rm -rf kokkos-cuda-src kokkos-cuda-build && mkdir kokkos-cuda-src
-  tar -xf "$tarball" -C kokkos-cuda-src --strip-components=3 "$top/packages/kokkos"
+  rm -rf kokkos-cuda-build
   src=kokkos-cuda-src
   # The three edits; each is checked, so a different Kokkos fails here rather than later.
   sed -i 's/^default_arch="sm_35"/default_arch="sm_80"/' "$src/bin/nvcc_wrapper"

@@ -50,38 +50,10 @@ if [ -f "$KOKKOS_PREFIX/.grainstate-ok" ]; then
 fi
 
 say "building Kokkos (OpenMP + Serial) from Debian's trilinos source package into $KOKKOS_PREFIX"
-SRC_LIST=/etc/apt/sources.list.d/grainstate-deb-src.sources
-if ! apt-get source --print-uris trilinos >/dev/null 2>&1 || \
-   [ -z "$(apt-get source --print-uris -qq trilinos 2>/dev/null)" ]; then
-  # Derive deb-src entries from the machine's own deb822 / one-line sources; never edit them.
-  tmp=$(mktemp)
-  for f in /etc/apt/sources.list.d/*.sources; do
-    [ -f "$f" ] || continue
-    grep -q '^Types:.*\bdeb\b' "$f" || continue
-    sed -e 's/^Types:.*/Types: deb-src/' "$f" >> "$tmp"; echo >> "$tmp"
-  done
-  if [ -f /etc/apt/sources.list ]; then
-    grep -E '^deb ' /etc/apt/sources.list | sed -e 's/^deb /deb-src /' > "$tmp.list" || true
-  fi
-  if [ -s "$tmp" ]; then as_root cp "$tmp" "$SRC_LIST"; fi
-  if [ -s "$tmp.list" ]; then as_root cp "$tmp.list" "${SRC_LIST%.sources}.list"; fi
-  rm -f "$tmp" "$tmp.list"
-  as_root apt-get update -qq
-fi
-
 work="$DEPS/src"
-mkdir -p "$work"
+source "$(dirname "${BASH_SOURCE[0]}")/kokkos_source.sh"
+kokkos_source "$work" kokkos-src
 cd "$work"
-if ! ls trilinos_*.orig.tar.* >/dev/null 2>&1; then
-  apt-get source --download-only -qq trilinos >/dev/null
-fi
-tarball=$(ls trilinos_*.orig.tar.* | head -n1)
-rm -rf kokkos-src && mkdir kokkos-src
-# Extract only packages/kokkos (the tarball has one top-level folder).
-top=$( (tar -tf "$tarball" 2>/dev/null || true) | head -n1 | cut -d/ -f1)
-[ -n "$top" ] || { say "cannot read $work/$tarball"; exit 1; }
-tar -xf "$tarball" -C kokkos-src --strip-components=3 "$top/packages/kokkos"
-[ -f kokkos-src/CMakeLists.txt ] || { say "no packages/kokkos in $tarball"; exit 1; }
 rm -rf kokkos-build
 cmake -S kokkos-src -B kokkos-build -G Ninja \
   -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX="$KOKKOS_PREFIX" \
