@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "grainstate/analysis/coordination.hpp"
+#include "grainstate/kernels/contact_formulas.hpp"
 #include "grainstate/analysis/measurements.hpp"
 
 namespace gs::analysis {
@@ -87,9 +88,8 @@ ElasticModuli elastic_moduli(const Snapshot& s, const StiffnessOptions& opt, con
   const int nq = nb * m;
   out.unknowns = nq;
 
-  const double nu = opt.poisson_ratio, E = opt.young_modulus;
-  const double e_star = E / (2.0 * (1.0 - nu * nu));
-  const double g_star = E / (2.0 * (1.0 + nu)) / (2.0 * (2.0 - nu));
+  const double e_star = contact::effective_young(opt.material);
+  const double g_star = contact::effective_shear(opt.material);
   const double a_ref = meas.mean_diameter;
 
   // local unknowns of a contact: [u_i, (phi_i), u_j, (phi_j), e]
@@ -109,15 +109,14 @@ ElasticModuli elastic_moduli(const Snapshot& s, const StiffnessOptions& opt, con
     const Vec3e nrm = r / d;
     const Mat3 P = I3 - nrm * nrm.transpose();
     const double ri = p.radius[k.i], rj = p.radius[k.j];
-    const double r_star = ri * rj / (ri + rj);
-    const double root = std::sqrt(r_star * k.overlap);
-    const double kn = 2.0 * e_star * root;
-    double kt = opt.tangential ? 8.0 * g_star * root : 0.0;
+    const double root = std::sqrt(contact::reduced(ri, rj) * k.overlap);
+    const double kn = contact::hertz_stiffness(e_star, root);
+    double kt = opt.tangential ? contact::mindlin_stiffness(g_star, root) : 0.0;
     if (k.sliding && opt.sliding == StiffnessOptions::Sliding::Free) {
       kt = 0.0;
       ++out.sliding_free;
     }
-    const double fn = 4.0 / 3.0 * e_star * std::sqrt(r_star) * std::pow(k.overlap, 1.5);
+    const double fn = contact::hertz_force(e_star, root, k.overlap);
     const auto A = affine_map(r);
 
     G.setZero();

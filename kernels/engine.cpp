@@ -23,19 +23,13 @@ Law make_law(const MaterialParams& m);
 
 template <>
 FrictionlessHertz make_law<FrictionlessHertz>(const MaterialParams& m) {
-  // identical materials: E* = (2 (1 - nu^2) / E)^-1
-  const double e_star = m.young_modulus / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
-  return FrictionlessHertz{HertzNormal{e_star}, ViscousDamping{m.damping_ratio}, NoFriction{}};
+  return FrictionlessHertz{HertzNormal{contact::effective_young(m)}, ViscousDamping{m.damping_ratio}, NoFriction{}};
 }
 
 template <>
 FrictionalHertzMindlin make_law<FrictionalHertzMindlin>(const MaterialParams& m) {
-  const double nu = m.poisson_ratio;
-  const double e_star = m.young_modulus / (2.0 * (1.0 - nu * nu));
-  const double g = m.young_modulus / (2.0 * (1.0 + nu));
-  const double g_star = g / (2.0 * (2.0 - nu));  // (sum (2 - nu)/G)^-1, identical materials
-  return FrictionalHertzMindlin{HertzNormal{e_star}, ViscousDamping{m.damping_ratio},
-                                MindlinTangential{g_star, m.friction}};
+  return FrictionalHertzMindlin{HertzNormal{contact::effective_young(m)}, ViscousDamping{m.damping_ratio},
+                                MindlinTangential{contact::effective_shear(m), m.friction}};
 }
 
 template <class Space, class Law>

@@ -43,8 +43,7 @@ StateMaterial state_material(const gs::StateFileInfo& info, const std::string& p
   StateMaterial s;
   if (!info.scene_toml.empty()) {
     const auto scene = gs::parse_scene(info.scene_toml, path + " (scene stored in the state)");
-    s.material = {scene.material.young_modulus, scene.material.poisson_ratio, scene.material.damping_ratio,
-                  scene.material.friction};
+    s.material = scene.material;
   }
   double mu = friction_override;
   if (mu < 0) {  // the friction in force at the end of the run that wrote the state
@@ -176,8 +175,7 @@ int main(int argc, char** argv) {
       const auto snap = gs::read_state(moduli_path, &info);
       const auto sm = state_material(info, moduli_path, moduli_friction);
       gs::analysis::StiffnessOptions so;
-      so.young_modulus = sm.material.young_modulus;
-      so.poisson_ratio = sm.material.poisson_ratio;
+      so.material = sm.material;
       so.tangential = tangential == "on" || (tangential == "auto" && sm.frictional_state);
       so.prestress = prestress;
       so.sliding = sliding == "free" ? gs::analysis::StiffnessOptions::Sliding::Free

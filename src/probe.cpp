@@ -12,12 +12,12 @@ namespace {
 // dt = 0.2 / max sqrt(K_N / m*) over the state's contacts (as the run loop's time_step_factor 0.2).
 double probe_time_step(const Snapshot& s, const MaterialParams& m) {
   const auto& p = s.state.particles;
-  const double e_star = m.young_modulus / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
+  const double e_star = contact::effective_young(m);
   double w2 = 0;
   for (const auto& c : s.contacts) {
-    const double rs = p.radius[c.i] * p.radius[c.j] / (p.radius[c.i] + p.radius[c.j]);
-    const double ms = p.mass[c.i] * p.mass[c.j] / (p.mass[c.i] + p.mass[c.j]);
-    w2 = std::max(w2, 2.0 * e_star * std::sqrt(rs * c.overlap) / ms);
+    const double rs = contact::reduced(p.radius[c.i], p.radius[c.j]);
+    const double ms = contact::reduced(p.mass[c.i], p.mass[c.j]);
+    w2 = std::max(w2, contact::hertz_stiffness(e_star, std::sqrt(rs * c.overlap)) / ms);
   }
   if (!(w2 > 0)) throw std::runtime_error("probe_moduli: the state has no contacts");
   return 0.2 / std::sqrt(w2);

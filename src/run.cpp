@@ -54,12 +54,11 @@ const std::vector<std::string> kTriaxialColumns = {
 
 double stable_time_step(const Scene& scene, const ParticleData& p, double pressure, double omega_observed) {
   const auto sc = scales_of(p);
-  const auto& m = scene.material;
-  const double e_star = m.young_modulus / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
+  const double e_star = contact::effective_young(scene.material);
   const double r_star = 0.5 * sc.r_max;
   const double f_ref = 10.0 * pressure * sc.d_mean * sc.d_mean;
-  const double h_ref = std::pow(3.0 * f_ref / (4.0 * e_star * std::sqrt(r_star)), 2.0 / 3.0);
-  const double k_ref = 2.0 * e_star * std::sqrt(r_star * h_ref);
+  const double h_ref = contact::hertz_overlap(e_star, r_star, f_ref);
+  const double k_ref = contact::hertz_stiffness(e_star, std::sqrt(r_star * h_ref));
   const double omega_ref = std::sqrt(k_ref / (0.5 * sc.m_min));
   return scene.numerics.time_step_factor / std::max(omega_ref, omega_observed);
 }
@@ -112,8 +111,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   const auto& eq = scene.equilibrium;
   const auto n_particles = static_cast<double>(initial.particles.size());
 
-  MaterialParams mat{scene.material.young_modulus, scene.material.poisson_ratio, scene.material.damping_ratio,
-                     scene.material.friction};
+  MaterialParams mat = scene.material;
   // The frictional engine runs when any stage has friction, or shakes (it counts collisions).
   bool frictional = mat.friction > 0;
   for (const auto& st : scene.stages) frictional = frictional || st.type == "shake" || st.friction.value_or(0) > 0;
@@ -343,8 +341,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
       double c11 = 0, c33 = 0, bulk = 0, shear = 0;
       if (stage.moduli) {
         analysis::StiffnessOptions so;
-        so.young_modulus = scene.material.young_modulus;
-        so.poisson_ratio = scene.material.poisson_ratio;
+        so.material = scene.material;
         so.tangential = mat.friction > 0;
         so.min_contacts = backbone_min_contacts(mat.friction);
         const auto em = analysis::elastic_moduli(snap, so, m);
@@ -513,8 +510,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   j["time"] = r.time;
   j["wall_seconds"] = result.wall_seconds;
   j["target_pressure"] = target;
-  j["kappa"] = std::pow(scene.material.young_modulus / (1 - std::pow(scene.material.poisson_ratio, 2)) / target,
-                        2.0 / 3.0);
+  j["kappa"] = contact::stiffness_number(scene.material, target);
   j["backend"] = engine->backend();
   j["concurrency"] = engine->concurrency();
   j["neighbor_rebuilds"] = r.rebuilds;

@@ -18,8 +18,8 @@ const double kGStar = kE / (2 * (1 + kNu)) / (2 * (2 - kNu));
 
 StiffnessOptions options(bool tangential, bool prestress) {
   StiffnessOptions o;
-  o.young_modulus = kE;
-  o.poisson_ratio = kNu;
+  o.material.young_modulus = kE;
+  o.material.poisson_ratio = kNu;
   o.tangential = tangential;
   o.prestress = prestress;
   return o;

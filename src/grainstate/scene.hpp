@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "grainstate/kernels/contact_formulas.hpp"
+
 namespace gs {
 
 struct SceneError : std::runtime_error {
@@ -23,13 +25,6 @@ struct SampleParams {
   double solid_fraction = 0.30; // initial granular gas
   double velocity = 0.0;        // m/s, RMS of random initial velocities (per component)
   std::uint64_t seed = 1;
-};
-
-struct MaterialSection {
-  double young_modulus = 70e9;
-  double poisson_ratio = 0.3;
-  double damping_ratio = 0.98;
-  double friction = 0.0;
 };
 
 struct NumericsParams {
@@ -78,7 +73,7 @@ struct Scene {
   std::string name = "scene";
   std::string source_text;  // the TOML as given, after overrides (stored in state.h5)
   SampleParams sample;
-  MaterialSection material;
+  MaterialParams material;  // the engine's struct (contact_formulas.hpp)
   NumericsParams numerics;
   EquilibriumParams equilibrium;
   std::vector<StageParams> stages;

@@ -20,13 +20,13 @@
 #include <string>
 
 #include "grainstate/analysis/measurements.hpp"
+#include "grainstate/kernels/contact_formulas.hpp"
 #include "grainstate/kernels/state.hpp"
 
 namespace gs::analysis {
 
 struct StiffnessOptions {
-  double young_modulus = 70e9;  // Pa: K_N = 2 E* sqrt(R* h), K_T = 8 G* sqrt(R* h) (identical materials)
-  double poisson_ratio = 0.3;
+  MaterialParams material;       // E and nu: K_N = 2 E* sqrt(R* h), K_T = 8 G* sqrt(R* h) (contact_formulas.hpp)
   bool tangential = true;       // K_T in the contacts, rotations as unknowns; false: central forces only
   bool prestress = false;       // geometric terms of the normal forces
   enum class Sliding { Stick, Free };

@@ -5,6 +5,7 @@
 //
 // Every part is written once for a scalar type T: double (one pair) or a Pack of lanes (simd.hpp: four
 // pairs at once in the host pair loop). Branches are selects, so both evaluate the same arithmetic.
+#include "grainstate/kernels/contact_formulas.hpp"
 #include "grainstate/kernels/simd.hpp"
 
 namespace gs {
@@ -24,16 +25,16 @@ struct HertzNormal {
   double e_star;  // E* = (sum (1 - nu^2)/E)^-1
   template <class T>
   KOKKOS_INLINE_FUNCTION T force(const Geometry<T>& g) const {
-    return (4.0 / 3.0) * e_star * g.sqrt_rh * g.overlap;
+    return contact::hertz_force(e_star, g.sqrt_rh, g.overlap);
   }
   template <class T>
   KOKKOS_INLINE_FUNCTION T stiffness(const Geometry<T>& g) const {
-    return 2.0 * e_star * g.sqrt_rh;
+    return contact::hertz_stiffness(e_star, g.sqrt_rh);
   }
   // Stored elastic energy  (8/15) E* sqrt(R*) h^(5/2) = (2/5) F_N h.
   template <class T>
   KOKKOS_INLINE_FUNCTION T energy(const Geometry<T>& g) const {
-    return 0.4 * force(g) * g.overlap;
+    return contact::hertz_energy(force(g), g.overlap);
   }
 };
 
@@ -61,7 +62,7 @@ struct MindlinTangential {
 
   template <class T>
   KOKKOS_INLINE_FUNCTION T stiffness(const Geometry<T>& g) const {
-    return 8.0 * g_star * g.sqrt_rh;
+    return contact::mindlin_stiffness(g_star, g.sqrt_rh);
   }
 
   template <class T>

@@ -8,16 +8,10 @@
 #include <string>
 #include <vector>
 
+#include "grainstate/kernels/contact_formulas.hpp"
 #include "grainstate/kernels/state.hpp"
 
 namespace gs {
-
-struct MaterialParams {
-  double young_modulus = 70e9;  // Pa
-  double poisson_ratio = 0.3;
-  double damping_ratio = 0.98;  // fraction zeta of critical normal damping
-  double friction = 0.0;        // Coulomb mu (0: frictionless engine)
-};
 
 struct AxisControl {
   enum class Mode { Stress, StrainRate };
