@@ -118,8 +118,18 @@ gs_compile_on_host(gs_analysis)
 # ---- application: scenes, run loop, IO at the edges, CLI --------------------------------------
 add_library(gs_app
   src/scene.cpp
+  src/scene/schema.cpp
   src/initial.cpp
   src/run.cpp
+  src/run/blow_up_guard.cpp
+  src/run/context.cpp
+  src/run/output_schedule.cpp
+  src/run/resume_position.cpp
+  src/run/stopping_rule.cpp
+  src/stages/compress.cpp
+  src/stages/dilate.cpp
+  src/stages/shake.cpp
+  src/stages/triaxial.cpp
   src/probe.cpp
   src/report.cpp
   src/io_hdf5.cpp

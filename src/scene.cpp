@@ -1,5 +1,7 @@
 #include "grainstate/scene.hpp"
 
+#include "scene/schema.hpp"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -46,6 +48,18 @@ class Table {
     }
   }
 
+  // Every row of `fields` given here: read into `out`, its type and range checked.
+  template <class S>
+  void read(const std::vector<schema::Field<S>>& fields, S& out) {
+    for (const auto& f : fields)
+      if (!taken_.count(f.key)) std::visit([&](auto m) { read_one(f, out.*m); }, f.member);
+  }
+  // A key read by hand (before read()): read() leaves it alone.
+  void take(const char* key) {
+    used_.insert(key);
+    taken_.insert(key);
+  }
+
   void mark_used(const char* key) { used_.insert(key); }
   bool has(const char* key) const { return t_ && t_->contains(key); }
 
@@ -65,11 +79,34 @@ class Table {
     throw SceneError(fmt::format("{}: key '{}{}' {}", origin_, prefix(), key, what));
   }
   std::string prefix() const { return path_.empty() ? "" : path_ + "."; }
+  // Keys given here that are not among those read.
+  std::vector<std::string> unread() const {
+    std::vector<std::string> out;
+    if (t_)
+      for (const auto& [k, v] : *t_)
+        if (!used_.count(std::string(k.str()))) out.emplace_back(k.str());
+    return out;
+  }
 
  private:
+  template <class S, class T>
+  void read_one(const schema::Field<S>& f, T& out) {
+    if constexpr (std::is_same_v<T, std::optional<double>>) {
+      if (!has(f.key)) return mark_used(f.key);
+      double v = 0;
+      read_one(f, v);
+      out = v;
+    } else {
+      get(f.key, out);
+      if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
+        if (!f.range.contains(static_cast<double>(out))) fail(f.key, f.range.text());
+      }
+    }
+  }
+
   const toml::table* t_;
   std::string path_, origin_;
-  std::set<std::string> used_;
+  std::set<std::string> used_, taken_;
 };
 
 // "a.b.2.c=value" -> sets that node in the document (numeric parts index arrays).
@@ -115,7 +152,94 @@ void require(bool ok, Table& t, const char* key, const std::string& what) {
   if (!ok) t.fail(key, what);
 }
 
+// One section table of the scene through its rows: read, range-checked, nothing else in it.
+template <class S>
+void read_section(const toml::table* table, const char* name, const std::string& origin,
+                  const std::vector<schema::Field<S>>& fields, S& out) {
+  Table t(table, name, origin);
+  t.read(fields, out);
+  t.finish();
+}
+
+// The kinds whose rows have `key`, as "dilate" or "compress, triaxial"; empty for none.
+std::string kinds_with(const std::string& key) {
+  std::string out;
+  for (const auto& k : schema::scene_keys())
+    if (k.section == "stages" && k.key == key && !k.kinds.empty()) out = k.kinds;
+  return out;
+}
+
+// After a stage's rows are read, a key left over is either another kind's (named as such) or unknown.
+void reject_other_kinds_keys(const Table& t, StageKind kind) {
+  for (const auto& key : t.unread()) {
+    const std::string owners = kinds_with(key);
+    if (!owners.empty())
+      t.fail(key, fmt::format("does not apply to a {} stage (only to {} stages)", kind_name(kind), owners));
+  }
+  t.finish();
+}
+
+// `pressure` may be a list on a compress stage: one compress stage per value (a sweep), each saving its state.
+std::vector<double> pressure_list(Table& t, const toml::table& table, StageKind kind) {
+  std::vector<double> sweep;
+  const toml::node* pn = table.get("pressure");
+  if (!pn || !pn->is_array()) return sweep;
+  if (kind != StageKind::Compress && kind != StageKind::Triaxial) return sweep;  // rejected as another kind's key
+  require(kind == StageKind::Compress, t, "pressure", "may be a list only for compress stages");
+  const schema::Range& range = schema::kind_fields(static_cast<const CompressParams*>(nullptr)).front().range;
+  for (const auto& v : *pn->as_array()) {
+    if (!v.is_number()) t.fail("pressure", "must be a number or a list of numbers (Pa)");
+    sweep.push_back(v.is_integer() ? static_cast<double>(v.as_integer()->get()) : v.as_floating_point()->get());
+  }
+  if (sweep.empty()) t.fail("pressure", "list must not be empty");
+  for (double p : sweep) require(range.contains(p), t, "pressure", "values " + range.text());
+  t.take("pressure");
+  return sweep;
+}
+
+// Stage k of the scene: its kind's rows, the common rows; a pressure list expands into a sweep.
+void parse_stage(const toml::table& table, std::size_t k, const std::string& origin, std::vector<StageParams>& out) {
+  Table t(&table, fmt::format("stages.{}", k), origin);
+  std::string type = kind_name(StageKind::Compress);
+  t.get("type", type);
+  const auto kind = schema::stage_kind(type);
+  require(kind.has_value(), t, "type", schema::kTypeError);
+  StageParams st;
+  t.read(schema::stage_fields(), st);
+  const std::vector<double> sweep = pressure_list(t, table, *kind);
+  switch (*kind) {
+    case StageKind::Compress: st.params = CompressParams{}; break;
+    case StageKind::Triaxial: st.params = TriaxialParams{}; break;
+    case StageKind::Dilate: st.params = DilateParams{}; break;
+    case StageKind::Shake: st.params = ShakeParams{}; break;
+  }
+  std::visit([&](auto& p) { t.read(schema::kind_fields(&p), p); }, st.params);
+  reject_other_kinds_keys(t, *kind);
+  if (st.name.empty()) st.name = fmt::format("{}{}", type, k);
+  if (sweep.empty()) {
+    out.push_back(st);
+    return;
+  }
+  for (double p : sweep) {
+    StageParams one = st;
+    std::get<CompressParams>(one.params).pressure = p;
+    one.save_state = true;
+    one.name = fmt::format("{}_{:g}Pa", st.name, p);
+    out.push_back(one);
+  }
+}
+
 }  // namespace
+
+const char* kind_name(StageKind kind) {
+  switch (kind) {
+    case StageKind::Compress: return "compress";
+    case StageKind::Triaxial: return "triaxial";
+    case StageKind::Dilate: return "dilate";
+    case StageKind::Shake: return "shake";
+  }
+  return "compress";
+}
 
 Scene parse_scene(const std::string& text, const std::string& origin, const std::vector<std::string>& overrides) {
   toml::table doc;
@@ -148,159 +272,24 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
     if (n && !n->is_table()) throw SceneError(fmt::format("{}: '{}' must be a table", origin, name));
     return n ? n->as_table() : nullptr;
   };
-
+  read_section(section("sample"), "sample", origin, schema::sample_fields(), s.sample);
   {
-    Table t(section("sample"), "sample", origin);
-    auto& p = s.sample;
-    t.get("from", p.from);
-    t.get("replicate", p.replicate);
-    t.get("particles", p.particles);
-    t.get("diameter", p.diameter);
-    t.get("polydispersity", p.polydispersity);
-    t.get("density", p.density);
-    t.get("solid_fraction", p.solid_fraction);
-    t.get("velocity", p.velocity);
-    t.get("seed", p.seed);
-    t.finish();
+    Table t(section("sample"), "sample", origin);  // rules between keys
+    const auto& p = s.sample;
     require(p.particles >= 2 || !p.from.empty(), t, "particles", "must be at least 2");
-    require(p.replicate >= 1 && p.replicate <= 64, t, "replicate", "must lie in [1, 64]");
     require(p.replicate == 1 || !p.from.empty(), t, "replicate", "tiles a state file: give sample.from too");
-    require(p.diameter > 0, t, "diameter", "must be positive (m)");
-    require(p.polydispersity >= 0 && p.polydispersity < 0.5, t, "polydispersity", "must lie in [0, 0.5)");
-    require(p.density > 0, t, "density", "must be positive (kg/m^3)");
-    require(p.solid_fraction > 0 && p.solid_fraction <= 0.45, t, "solid_fraction",
-            "must lie in (0, 0.45] (random insertion of a gas)");
-    require(p.velocity >= 0, t, "velocity", "must be non-negative (m/s)");
   }
-  {
-    Table t(section("material"), "material", origin);
-    auto& m = s.material;
-    t.get("young_modulus", m.young_modulus);
-    t.get("poisson_ratio", m.poisson_ratio);
-    t.get("damping_ratio", m.damping_ratio);
-    t.get("friction", m.friction);
-    t.finish();
-    require(m.young_modulus > 0, t, "young_modulus", "must be positive (Pa)");
-    require(m.poisson_ratio > -1 && m.poisson_ratio < 0.5, t, "poisson_ratio", "must lie in (-1, 0.5)");
-    require(m.damping_ratio >= 0 && m.damping_ratio <= 2, t, "damping_ratio", "must lie in [0, 2]");
-    require(m.friction >= 0, t, "friction", "must be non-negative");
-  }
-  {
-    Table t(section("numerics"), "numerics", origin);
-    auto& n = s.numerics;
-    t.get("time_step_factor", n.time_step_factor);
-    t.get("skin", n.skin);
-    t.get("cell_mass_factor", n.cell_mass_factor);
-    t.get("cell_damping", n.cell_damping);
-    t.get("max_inertia_number", n.max_inertia_number);
-    t.get("max_overlap", n.max_overlap);
-    t.get("sort_interval", n.sort_interval);
-    t.get("backend", n.backend);
-    t.finish();
-    require(n.time_step_factor > 0 && n.time_step_factor <= 2, t, "time_step_factor",
-            "must lie in (0, 2] (units of 1/omega_max)");
-    require(n.skin > 0 && n.skin <= 1, t, "skin", "must lie in (0, 1] (fraction of the largest diameter)");
-    require(n.cell_mass_factor > 0, t, "cell_mass_factor", "must be positive");
-    require(n.cell_damping >= 0, t, "cell_damping", "must be non-negative");
-    require(n.max_inertia_number > 0, t, "max_inertia_number", "must be positive");
-    require(n.max_overlap > 0 && n.max_overlap < 1, t, "max_overlap", "must lie in (0, 1)");
-    require(n.sort_interval >= 0, t, "sort_interval", "must be non-negative (0: never sort)");
-  }
-  {
-    Table t(section("equilibrium"), "equilibrium", origin);
-    auto& e = s.equilibrium;
-    t.get("force_tolerance", e.force_tolerance);
-    t.get("stress_tolerance", e.stress_tolerance);
-    t.get("kinetic_tolerance", e.kinetic_tolerance);
-    t.get("check_interval", e.check_interval);
-    t.finish();
-    require(e.force_tolerance > 0, t, "force_tolerance", "must be positive");
-    require(e.stress_tolerance > 0, t, "stress_tolerance", "must be positive");
-    require(e.kinetic_tolerance > 0, t, "kinetic_tolerance", "must be positive");
-    require(e.check_interval >= 1, t, "check_interval", "must be at least 1");
-  }
-  {
-    Table t(section("output"), "output", origin);
-    auto& o = s.output;
-    t.get("log_interval", o.log_interval);
-    t.get("vtk_interval", o.vtk_interval);
-    t.get("progress_seconds", o.progress_seconds);
-    t.get("checkpoint_interval", o.checkpoint_interval);
-    t.finish();
-    require(o.log_interval >= 1, t, "log_interval", "must be at least 1");
-    require(o.vtk_interval >= 0, t, "vtk_interval", "must be non-negative");
-    require(o.progress_seconds >= 0, t, "progress_seconds", "must be non-negative");
-    require(o.checkpoint_interval >= 0, t, "checkpoint_interval", "must be non-negative");
-  }
-  {
-    const toml::node* n = doc.get("stages");
-    if (!n) throw SceneError(fmt::format("{}: no [[stages]]: a scene needs at least one stage", origin));
-    const toml::array* arr = n->as_array();
-    if (!arr || arr->empty() || !arr->is_array_of_tables())
-      throw SceneError(fmt::format("{}: 'stages' must be a non-empty array of tables ([[stages]])", origin));
-    for (std::size_t k = 0; k < arr->size(); ++k) {
-      Table t(arr->get(k)->as_table(), fmt::format("stages.{}", k), origin);
-      StageParams st;
-      t.get("type", st.type);
-      t.get("name", st.name);
-      // `pressure` may be a list: one compress stage per value (a pressure sweep), each saving its state
-      std::vector<double> sweep;
-      if (const toml::node* pn = arr->get(k)->as_table()->get("pressure"); pn && pn->is_array()) {
-        for (const auto& v : *pn->as_array()) {
-          if (!v.is_number()) t.fail("pressure", "must be a number or a list of numbers (Pa)");
-          sweep.push_back(v.is_integer() ? static_cast<double>(v.as_integer()->get()) : v.as_floating_point()->get());
-        }
-        if (sweep.empty()) t.fail("pressure", "list must not be empty");
-        t.mark_used("pressure");
-      } else {
-        t.get("pressure", st.pressure);
-      }
-      t.get("max_steps", st.max_steps);
-      if (t.has("friction")) {
-        double v = 0;
-        t.get("friction", v);
-        require(v >= 0, t, "friction", "must be non-negative");
-        st.friction = v;
-      }
-      if (t.has("damping_ratio")) {
-        double v = 0;
-        t.get("damping_ratio", v);
-        require(v >= 0 && v <= 2, t, "damping_ratio", "must lie in [0, 2]");
-        st.damping_ratio = v;
-      }
-      t.get("save_state", st.save_state);
-      t.get("factor", st.factor);
-      t.get("collisions_per_particle", st.collisions_per_particle);
-      t.get("velocity", st.velocity);
-      t.get("stress_step", st.stress_step);
-      t.get("max_ratio", st.max_ratio);
-      t.get("moduli", st.moduli);
-      t.finish();
-      require(st.type == "compress" || st.type == "dilate" || st.type == "shake" || st.type == "triaxial", t,
-              "type", "must be \"compress\", \"dilate\", \"shake\" or \"triaxial\"");
-      require(st.stress_step > 0 && st.stress_step < 0.5, t, "stress_step", "must lie in (0, 0.5)");
-      require(st.max_ratio > 1, t, "max_ratio", "must exceed 1");
-      require(st.pressure > 0, t, "pressure", "must be positive (Pa)");
-      for (double p : sweep) require(p > 0, t, "pressure", "values must be positive (Pa)");
-      require(sweep.empty() || st.type == "compress", t, "pressure", "may be a list only for compress stages");
-      require(st.max_steps >= 1, t, "max_steps", "must be at least 1");
-      require(st.factor > 1 && st.factor < 1.5, t, "factor", "must lie in (1, 1.5)");
-      require(st.collisions_per_particle > 0, t, "collisions_per_particle", "must be positive");
-      require(st.velocity > 0, t, "velocity", "must be positive (m/s)");
-      if (st.name.empty()) st.name = fmt::format("{}{}", st.type, k);
-      if (sweep.empty()) {
-        s.stages.push_back(st);
-      } else {
-        for (double p : sweep) {
-          StageParams one = st;
-          one.pressure = p;
-          one.save_state = true;
-          one.name = fmt::format("{}_{:g}Pa", st.name, p);
-          s.stages.push_back(one);
-        }
-      }
-    }
-  }
+  read_section(section("material"), "material", origin, schema::material_fields(), s.material);
+  read_section(section("numerics"), "numerics", origin, schema::numerics_fields(), s.numerics);
+  read_section(section("equilibrium"), "equilibrium", origin, schema::equilibrium_fields(), s.equilibrium);
+  read_section(section("output"), "output", origin, schema::output_fields(), s.output);
+
+  const toml::node* n = doc.get("stages");
+  if (!n) throw SceneError(fmt::format("{}: no [[stages]]: a scene needs at least one stage", origin));
+  const toml::array* arr = n->as_array();
+  if (!arr || arr->empty() || !arr->is_array_of_tables())
+    throw SceneError(fmt::format("{}: 'stages' must be a non-empty array of tables ([[stages]])", origin));
+  for (std::size_t k = 0; k < arr->size(); ++k) parse_stage(*arr->get(k)->as_table(), k, origin, s.stages);
   return s;
 }
 

@@ -38,7 +38,7 @@ std::string error_of(const std::string& text, const std::vector<std::string>& ov
 TEST(Scene, DefaultsAndOverrides) {
   auto s = gs::parse_scene(kMinimal, "t", {"sample.particles=250", "stages.0.pressure=2e4", "numerics.backend=serial"});
   EXPECT_EQ(s.sample.particles, 250);
-  EXPECT_DOUBLE_EQ(s.stages.at(0).pressure, 2e4);
+  EXPECT_DOUBLE_EQ(std::get<gs::CompressParams>(s.stages.at(0).params).pressure, 2e4);
   EXPECT_EQ(s.numerics.backend, "serial");
   EXPECT_DOUBLE_EQ(s.material.young_modulus, 70e9);
   EXPECT_NE(s.source_text.find("250"), std::string::npos) << "the stored scene includes the overrides";
@@ -262,7 +262,7 @@ pressure = [1e4, 1e6, 1e8]
                            "sweep.toml");
   ASSERT_EQ(s.stages.size(), 3u);
   EXPECT_EQ(s.stages[1].name, "sweep_1e+06Pa");
-  EXPECT_DOUBLE_EQ(s.stages[2].pressure, 1e8);
+  EXPECT_DOUBLE_EQ(std::get<gs::CompressParams>(s.stages[2].params).pressure, 1e8);
   EXPECT_TRUE(s.stages[0].save_state);
   EXPECT_DOUBLE_EQ(s.stages[0].friction.value(), 0.3);
   EXPECT_FALSE(s.stages[0].damping_ratio.has_value());

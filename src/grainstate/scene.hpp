@@ -5,6 +5,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "grainstate/kernels/contact_formulas.hpp"
@@ -45,21 +46,40 @@ struct EquilibriumParams {
   int check_interval = 100;         // steps between checks
 };
 
+// The kinds of stage, in the order of StageKindParams' alternatives.
+enum class StageKind { Compress, Triaxial, Dilate, Shake };
+const char* kind_name(StageKind kind);  // "compress", "triaxial", "dilate", "shake"
+
+// Each kind owns its keys; a key of another kind in a stage is an error naming it.
+struct CompressParams {  // isotropic stress control to `pressure` until equilibrium
+  double pressure = 1e4;  // Pa
+  std::int64_t max_steps = 2000000;
+};
+struct TriaxialParams {  // constant mean stress, sigma_3 raised level by level
+  double pressure = 1e4;           // Pa, the constant mean stress P
+  std::int64_t max_steps = 2000000;  // budget per level
+  double stress_step = 0.02;       // sigma_3 rises by this fraction of P per level (sigma_1 = sigma_2 fall by half)
+  double max_ratio = 3.0;          // last level at or below this sigma_3 / sigma_1
+  bool moduli = true;              // stiffness-matrix moduli (C11, C33) at every level
+};
+struct DilateParams {  // every coordinate and the cell scaled: all contacts open
+  double factor = 1.005;
+};
+struct ShakeParams {  // random velocities, then elastic frictionless collisions at constant volume
+  std::int64_t max_steps = 2000000;
+  double collisions_per_particle = 50;  // stop after this many collisions per particle on average
+  double velocity = 0.1;                // RMS random velocity per component (m/s)
+};
+using StageKindParams = std::variant<CompressParams, TriaxialParams, DilateParams, ShakeParams>;
+
 // Stages run in order on one sample. Material overrides (friction, damping_ratio) hold from their stage on.
 struct StageParams {
-  std::string type = "compress";  // compress | dilate | shake
   std::string name;
-  double pressure = 1e4;          // Pa (compress; a shake keeps the last target for its time step)
-  std::int64_t max_steps = 2000000;
   std::optional<double> friction;       // unset: unchanged
   std::optional<double> damping_ratio;  // unset: unchanged
-  bool save_state = false;        // write DIR/states/NAME.h5 at the end of the stage
-  double factor = 1.005;          // dilate: scale all coordinates and the cell by this factor
-  double collisions_per_particle = 50;  // shake: stop after this many collisions per particle on average
-  double velocity = 0.1;          // shake: RMS random velocity per component (m/s)
-  double stress_step = 0.02;      // triaxial: sigma_3 rises by this fraction of P per level (sigma_1 = sigma_2 fall by half)
-  double max_ratio = 3.0;         // triaxial: last level at or below this sigma_3 / sigma_1
-  bool moduli = true;             // triaxial: stiffness-matrix moduli (C11, C33) at every level
+  bool save_state = false;              // write DIR/states/NAME.h5 at the end of the stage
+  StageKindParams params;               // the kind and its own keys
+  StageKind kind() const { return static_cast<StageKind>(params.index()); }
 };
 
 struct OutputParams {

@@ -1,0 +1,232 @@
+#include "run/context.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include "grainstate/analysis/measurements.hpp"
+#include "grainstate/initial.hpp"
+
+namespace gs::run {
+namespace {
+
+const std::vector<std::string> kLogColumns = {
+    "step", "time", "dt", "phi", "pressure", "sxx", "syy", "szz", "syz", "sxz", "sxy", "lx", "ly", "lz",
+    "kinetic_energy", "elastic_energy", "dissipated_energy", "max_force_ratio", "contacts", "max_overlap_ratio",
+    "rebuilds"};
+
+// The target before any compress or triaxial stage: the first stage's pressure, the default pressure for a
+// scene that starts with a dilate or shake stage.
+double initial_target(const Scene& scene) {
+  const auto& first = scene.stages.front().params;
+  if (const auto* c = std::get_if<CompressParams>(&first)) return c->pressure;
+  if (const auto* t = std::get_if<TriaxialParams>(&first)) return t->pressure;
+  return CompressParams{}.pressure;
+}
+
+double solid_volume_of(const ParticleData& p) {
+  double v = 0;
+  for (double r : p.radius) v += 4.0 / 3.0 * M_PI * r * r * r;
+  return v;
+}
+
+// The frictional engine runs when any stage has friction, or shakes (it counts collisions).
+bool needs_frictional_engine(const Scene& scene) {
+  bool frictional = scene.material.friction > 0;
+  for (const auto& st : scene.stages)
+    frictional = frictional || st.kind() == StageKind::Shake || st.friction.value_or(0) > 0;
+  return frictional;
+}
+
+}  // namespace
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+SampleScales scales_of(const ParticleData& p) {
+  SampleScales s;
+  s.m_min = p.mass.empty() ? 0 : p.mass[0];
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    s.d_mean += 2 * p.radius[i];
+    s.r_max = std::max(s.r_max, p.radius[i]);
+    s.m_min = std::min(s.m_min, p.mass[i]);
+    s.m_total += p.mass[i];
+  }
+  s.d_mean /= static_cast<double>(p.size());
+  s.m_mean = s.m_total / static_cast<double>(p.size());
+  return s;
+}
+
+double stable_time_step(const Scene& scene, const SampleScales& sc, double pressure, double omega_observed) {
+  const double e_star = contact::effective_young(scene.material);
+  const double r_star = 0.5 * sc.r_max;
+  const double f_ref = 10.0 * pressure * sc.d_mean * sc.d_mean;
+  const double h_ref = contact::hertz_overlap(e_star, r_star, f_ref);
+  const double k_ref = contact::hertz_stiffness(e_star, std::sqrt(r_star * h_ref));
+  const double omega_ref = std::sqrt(k_ref / (0.5 * sc.m_min));
+  return scene.numerics.time_step_factor / std::max(omega_ref, omega_observed);
+}
+
+struct RunContext::Start {
+  State initial;
+  std::vector<Contact> history;  // sample.from: the state's contacts carry the tangential history
+  EngineCheckpoint checkpoint;   // a resumed run's engine
+  std::optional<ResumePosition> resume;
+};
+
+RunContext::RunContext(const Scene& s, const RunOptions& o) : RunContext(s, o, load_start(s, o)) {}
+
+RunContext::RunContext(const Scene& s, const RunOptions& o, Start start)
+    : scene(s),
+      options(o),
+      scales(scales_of(start.initial.particles)),
+      n_particles(static_cast<double>(start.initial.particles.size())),
+      solid_volume(solid_volume_of(start.initial.particles)),
+      material(s.material),
+      target(initial_target(s)),
+      equilibrium(s.equilibrium, scales.d_mean),
+      resume_(std::move(start.resume)),
+      guard_(s.numerics) {
+  const auto& num = scene.numerics;
+  config.material = material;
+  config.model = needs_frictional_engine(scene) ? ContactModel::Frictional : ContactModel::Frictionless;
+  config.skin = num.skin * 2.0 * scales.r_max;
+  config.sort_interval = num.sort_interval;
+  config.backend = options.backend.empty() ? num.backend : options.backend;
+  config.cell.mass = num.cell_mass_factor * scales.m_total;
+  config.cell.damping = num.cell_damping;
+  config.time_step = stable_time_step(scene, scales, target, 0.0);
+  engine = resuming() ? make_engine(start.checkpoint, config) : make_engine(start.initial, config, start.history);
+  first_step = engine->report().step;
+  // Output folder only once the input has been validated and the sample built.
+  if (writes()) {
+    std::filesystem::create_directories(options.out_dir);
+    log_ = std::make_unique<CsvLog>(options.out_dir + "/log.csv", kLogColumns, resuming());
+  }
+  schedule_.emplace(scene.output, writes(), options.progress, first_step,
+                    resuming() ? resume_->output : OutputMarks{}, Clock::now());
+}
+
+RunContext::Start RunContext::load_start(const Scene& scene, const RunOptions& opt) {
+  RunContext::Start s;
+  if (!opt.resume.empty()) {
+    RunPosition pos;
+    s.checkpoint = read_checkpoint(opt.resume, &pos);
+    if (pos.stage < 0 || pos.stage >= static_cast<int>(scene.stages.size()))
+      throw IoError(fmt::format("checkpoint '{}' stands at stage {}, which this scene does not have", opt.resume,
+                                pos.stage));
+    s.resume = from_run_position(pos);
+    s.initial = s.checkpoint.state;
+  } else if (scene.sample.from.empty()) {
+    s.initial = make_granular_gas(scene.sample);
+  } else {
+    Snapshot from = read_state(scene.sample.from);
+    replicate(from, scene.sample.replicate);
+    s.initial = std::move(from.state);
+    s.history = std::move(from.contacts);
+  }
+  return s;
+}
+
+void RunContext::begin_stage(std::size_t index, std::int64_t first) {
+  position_.stage = static_cast<int>(index);
+  position_.stage_first_step = first;
+  position_.triaxial.reset();
+}
+
+TriaxialProgress& RunContext::triaxial(TriaxialProgress start) { return position_.triaxial.emplace(std::move(start)); }
+
+CellControl RunContext::stress_control(const std::array<double, 3>& sigma) const {
+  CellControl cc;
+  for (int a = 0; a < 3; ++a) cc.axis[a] = {AxisControl::Mode::Stress, sigma[a]};
+  const double P = (sigma[0] + sigma[1] + sigma[2]) / 3.0;
+  cc.mass = config.cell.mass;
+  cc.damping = scene.numerics.cell_damping;
+  cc.max_strain_rate = scene.numerics.max_inertia_number * std::sqrt(scales.d_mean * P / scales.m_mean);
+  return cc;
+}
+
+void RunContext::hold_pressure(double pressure) {
+  target = pressure;
+  config.cell = stress_control({target, target, target});
+}
+
+void RunContext::retime(double omega_observed) {
+  engine->set_time_step(stable_time_step(scene, scales, target, omega_observed));
+}
+
+double RunContext::force_ratio(const StepReport& r) const {
+  return r.max_force / (scales.d_mean * scales.d_mean * target);
+}
+
+void RunContext::after_check(const std::string& stage, const StepReport& r, bool done) {
+  guard_.check(stage, r, target);
+  retime(r.max_contact_frequency);
+  if (schedule_->log_due(r.step, done)) {
+    write_log_row(r);
+    schedule_->logged(r.step);
+  }
+  if (schedule_->frame_due(r.step)) {
+    write_frame();
+    schedule_->framed(r.step);
+  }
+  if (schedule_->progress_due(Clock::now())) {
+    print_progress(stage, r);
+    schedule_->progressed(r.step, Clock::now());
+  }
+  if (schedule_->checkpoint_due(r.step)) write_checkpoint();
+}
+
+bool RunContext::equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last) {
+  equilibrium.reset();
+  while (engine->report().step < last) {
+    const auto& r =
+        engine->advance(std::min<std::int64_t>(scene.equilibrium.check_interval, last - engine->report().step));
+    const bool done = equilibrium.met(r, sigma, target);
+    after_check(stage, r, done);
+    if (done) return true;
+  }
+  return false;
+}
+
+void RunContext::write_log_row(const StepReport& r) {
+  log_->row({static_cast<double>(r.step), r.time, r.dt, solid_volume / r.volume(), r.pressure(), r.stress[0],
+             r.stress[1], r.stress[2], r.stress[3], r.stress[4], r.stress[5], r.length[0], r.length[1], r.length[2],
+             r.kinetic_energy, r.elastic_energy, r.dissipated_energy, force_ratio(r), static_cast<double>(r.contacts),
+             r.max_overlap_ratio, static_cast<double>(r.rebuilds)});
+}
+
+void RunContext::print_progress(const std::string& stage, const StepReport& r) {
+  fmt::print(stderr,
+             "[{}] step {:>9}  t {:.4e} s  phi {:.5f}  P/P0 {:.5f}  Fmax/(a2P) {:.2e}  z {:.3f}  KE/Eel {:.1e}  "
+             "{:.0f} steps/s\n",
+             stage, r.step, r.time, solid_volume / r.volume(), r.pressure() / target, force_ratio(r),
+             2.0 * r.contacts / n_particles, r.elastic_energy > 0 ? r.loaded_kinetic_energy / r.elastic_energy : 0.0,
+             schedule_->progress_rate(r.step, Clock::now()));
+}
+
+void RunContext::write_frame() {
+  const Snapshot snap = engine->snapshot();
+  const auto m = analysis::measure(snap, backbone_min_contacts(material.friction));
+  auto& frames = schedule_->frames();
+  frames.push_back(write_vtk_frame(options.out_dir, "particles", static_cast<int>(frames.size()), snap, m));
+  write_pvd(options.out_dir + "/particles.pvd", frames, false);
+  write_pvd(options.out_dir + "/contacts.pvd", frames, true);
+}
+
+// A checkpoint: the engine, plus where the loop stands (stage, its first step, output bookkeeping).
+void RunContext::write_checkpoint() {
+  if (!writes()) return;
+  ResumePosition pos = position_;
+  pos.output = schedule_->marks();
+  gs::write_checkpoint(options.out_dir + "/checkpoint.h5", engine->checkpoint(), engine->snapshot(),
+                       {scene.source_text, "{}", scene.stages[pos.stage].name}, to_run_position(pos));
+  schedule_->checkpointed(engine->report().step);
+}
+
+void RunContext::flush_log() {
+  if (log_) log_->flush();
+}
+
+}  // namespace gs::run

@@ -1,0 +1,98 @@
+#pragma once
+// What the stages of a run drive: the engine and its configuration, the sample's scales, the material and
+// target pressure in force, the equilibrium criterion, the blow-up guard and the output (log, VTK frames,
+// progress lines, checkpoints). One context per run_scene call.
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "grainstate/io.hpp"
+#include "grainstate/kernels/engine.hpp"
+#include "grainstate/run.hpp"
+#include "grainstate/scene.hpp"
+#include "run/blow_up_guard.hpp"
+#include "run/output_schedule.hpp"
+#include "run/resume_position.hpp"
+#include "run/stopping_rule.hpp"
+
+namespace gs::run {
+
+double seconds_since(Clock::time_point t0);
+
+// Scales of the sample the run starts from: mean diameter, largest radius, smallest, mean and total mass.
+struct SampleScales {
+  double d_mean = 0, r_max = 0, m_min = 0, m_mean = 0, m_total = 0;
+};
+SampleScales scales_of(const ParticleData& p);
+// stable_time_step (run.hpp) from the scales.
+double stable_time_step(const Scene& scene, const SampleScales& sc, double pressure, double omega_observed);
+
+class RunContext {
+ public:
+  // The sample (a checkpoint, a state file or a new gas), its engine, then the output folder and log.
+  RunContext(const Scene& scene, const RunOptions& options);
+  RunContext(const RunContext&) = delete;
+  RunContext& operator=(const RunContext&) = delete;
+
+  const Scene& scene;
+  const RunOptions& options;
+  SampleScales scales;
+  double n_particles = 0;
+  double solid_volume = 0;
+  std::int64_t first_step = 0;  // the engine's step when this process started (a state carries its count)
+
+  MaterialParams material;  // in force: the scene's, with the stages' overrides so far
+  // The configuration of the last engine built: its material is the one at that build (stages change the
+  // live engine's through set_material), its time step the first one of the run.
+  EngineConfig config;
+  double target = 0;  // the pressure of the last compress or triaxial stage (the first stage's before)
+  std::unique_ptr<Engine> engine;
+  AgnolinRoux equilibrium;
+
+  // A resumed run: where its checkpoint stood.
+  bool resuming() const { return resume_.has_value(); }
+  const ResumePosition& resume_position() const { return *resume_; }
+  // The stage now running, and the step it began at: what checkpoints record.
+  void begin_stage(std::size_t index, std::int64_t first_step);
+  void restart_stage_at(std::int64_t first_step) { position_.stage_first_step = first_step; }
+  const ResumePosition& position() const { return position_; }
+  // The triaxial stage's progress, recorded by checkpoints; reset by begin_stage.
+  TriaxialProgress& triaxial(TriaxialProgress start);
+
+  // The target pressure and isotropic stress control to it (config.cell); the live engine's cell control
+  // is the caller's to set.
+  void hold_pressure(double pressure);
+  bool writes() const { return !options.out_dir.empty(); }
+  // Stress control of the three axes; the strain-rate cap refers to the mean of `sigma`.
+  CellControl stress_control(const std::array<double, 3>& sigma) const;
+  // The engine's time step for the target pressure and the stiffest contact frequency seen.
+  void retime(double omega_observed);
+  // After a check in stage `stage`: the blow-up guard, the time step, then log row, frame, progress line and
+  // checkpoint when due. `done`: the stage reached its goal (its last log row).
+  void after_check(const std::string& stage, const StepReport& r, bool done);
+  // Steps under stress control to `sigma` until the Agnolin-Roux criterion holds (true) or step `last`.
+  bool equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last);
+  // The largest net force over a^2 P.
+  double force_ratio(const StepReport& r) const;
+
+  void write_frame();
+  void write_checkpoint();
+  void flush_log();
+
+ private:
+  struct Start;  // what the run starts from
+  static Start load_start(const Scene& scene, const RunOptions& options);
+  RunContext(const Scene& scene, const RunOptions& options, Start start);
+  void write_log_row(const StepReport& r);
+  void print_progress(const std::string& stage, const StepReport& r);
+
+  std::optional<ResumePosition> resume_;
+  ResumePosition position_;
+  BlowUpGuard guard_;
+  std::optional<OutputSchedule> schedule_;
+  std::unique_ptr<CsvLog> log_;
+};
+
+}  // namespace gs::run

@@ -1,0 +1,42 @@
+#include "run/resume_position.hpp"
+
+namespace gs::run {
+
+void to_json(nlohmann::json& j, const ResumePosition& p) {
+  j = {{"last_log", p.output.last_log}, {"last_vtk", p.output.last_vtk}, {"frames", nlohmann::json::array()}};
+  for (const auto& f : p.output.frames) j["frames"].push_back({f.particles, f.contacts, f.time});
+  if (p.triaxial) {
+    j["triaxial_level"] = p.triaxial->level;
+    j["triaxial_l0"] = p.triaxial->l0;
+    j["triaxial_rows"] = p.triaxial->rows;
+  }
+}
+
+void from_json(const nlohmann::json& j, ResumePosition& p) {
+  p.output.last_log = j.at("last_log");
+  p.output.last_vtk = j.at("last_vtk");
+  p.output.frames.clear();
+  for (const auto& f : j.at("frames")) p.output.frames.push_back({f.at(0), f.at(1), f.at(2)});
+  p.triaxial.reset();
+  if (j.contains("triaxial_level")) {
+    TriaxialProgress t;
+    t.level = j.at("triaxial_level");
+    t.l0 = j.at("triaxial_l0");
+    t.rows = j.at("triaxial_rows");
+    p.triaxial = std::move(t);
+  }
+}
+
+RunPosition to_run_position(const ResumePosition& p) {
+  return {p.stage, p.stage_first_step, nlohmann::json(p).dump()};
+}
+
+ResumePosition from_run_position(const RunPosition& r) {
+  ResumePosition p;
+  if (!r.progress.empty()) p = nlohmann::json::parse(r.progress).get<ResumePosition>();
+  p.stage = r.stage;
+  p.stage_first_step = r.stage_first_step;
+  return p;
+}
+
+}  // namespace gs::run

@@ -1,0 +1,46 @@
+#pragma once
+// Where a run stands, as a checkpoint records it and a resumed run reads it back: the stage and the step it
+// began at (the checkpoint's run_stage and run_stage_first_step attributes), and the loop's bookkeeping as
+// JSON (run_progress): output marks, and a triaxial stage's level, start cell and rows.
+#include <array>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <vector>
+
+#include "grainstate/io.hpp"
+
+namespace gs::run {
+
+// What the output schedule has written: the steps of the last log row and VTK frame, and the frames so far.
+struct OutputMarks {
+  std::int64_t last_log = -1;  // -1: no row yet
+  std::int64_t last_vtk = 0;
+  std::vector<VtkFrame> frames;
+};
+
+// A triaxial stage under way: the level being equilibrated, the cell at the stage's start, one row per
+// equilibrated level (the columns of triaxial.csv).
+struct TriaxialProgress {
+  int level = 0;
+  std::array<double, 3> l0{};
+  nlohmann::json rows = nlohmann::json::array();
+};
+
+struct ResumePosition {
+  int stage = 0;                      // index into the scene's stages
+  std::int64_t stage_first_step = 0;  // step at which that stage began
+  OutputMarks output;
+  std::optional<TriaxialProgress> triaxial;  // set while a triaxial stage runs
+};
+
+// The JSON of run_progress, keys last_log, last_vtk, frames ([particles, contacts, time] each) and, for a
+// triaxial stage, triaxial_level, triaxial_l0, triaxial_rows. `stage` and `stage_first_step` are not in it.
+void to_json(nlohmann::json& j, const ResumePosition& p);
+void from_json(const nlohmann::json& j, ResumePosition& p);
+
+// The checkpoint's form (RunPosition) and back; an empty run_progress reads as no output yet.
+RunPosition to_run_position(const ResumePosition& p);
+ResumePosition from_run_position(const RunPosition& p);
+
+}  // namespace gs::run

@@ -1,0 +1,90 @@
+#pragma once
+// One type per stage kind, each in a file of its own (compress.cpp, triaxial.cpp, dilate.cpp, shake.cpp),
+// all of the same shape:
+//   replay(ctx)         a stage done before the checkpoint a run resumes from: what later stages inherit;
+//   run(ctx, s, entry)  the stage on ctx's engine, from its start or (s.resumed) from the checkpoint; its own
+//                       keys of the summary's stage entry go into `entry`;
+//   end_text(reached)   the words of the progress line at its end;
+//   measured            whether its summary entry carries the measurements of its final state.
+// stage_of(params) gives the type of a stage's kind.
+#include <cstdint>
+#include <nlohmann/json.hpp>
+
+#include "grainstate/scene.hpp"
+#include "run/context.hpp"
+
+namespace gs::run {
+
+struct StageRun {
+  const StageParams& stage;
+  std::size_t index;         // in the scene's stages
+  std::int64_t first_step;   // where it began (a resumed stage: before the checkpoint)
+  bool resumed;              // it continues from the checkpoint the run resumes from
+};
+
+struct StageOutcome {
+  bool goal_reached = false;  // equilibrium, collision target, or (triaxial) at least one level sustained
+  std::int64_t steps = 0;
+};
+
+// Isotropic stress control to `pressure` until the Agnolin-Roux criterion holds or max_steps run out.
+class CompressStage {
+ public:
+  explicit CompressStage(const CompressParams& p) : p_(p) {}
+  void replay(RunContext& ctx) const;
+  StageOutcome run(RunContext& ctx, const StageRun& s, nlohmann::json& entry) const;
+  static const char* end_text(bool reached);
+  static constexpr bool measured = true;
+
+ private:
+  const CompressParams& p_;
+};
+
+// Triaxial loading at constant mean stress, level by level, each equilibrated within max_steps.
+class TriaxialStage {
+ public:
+  explicit TriaxialStage(const TriaxialParams& p) : p_(p) {}
+  void replay(RunContext& ctx) const;
+  StageOutcome run(RunContext& ctx, const StageRun& s, nlohmann::json& entry) const;
+  static const char* end_text(bool reached);
+  static constexpr bool measured = true;
+
+ private:
+  const TriaxialParams& p_;
+};
+
+// Every coordinate and the cell scaled by `factor`: all contacts open (a new engine).
+class DilateStage {
+ public:
+  explicit DilateStage(const DilateParams& p) : p_(p) {}
+  void replay(RunContext&) const {}
+  StageOutcome run(RunContext& ctx, const StageRun& s, nlohmann::json& entry) const;
+  static const char* end_text(bool reached);
+  static constexpr bool measured = false;
+
+ private:
+  const DilateParams& p_;
+};
+
+// Random velocities, then elastic frictionless collisions at constant volume until the collision target.
+class ShakeStage {
+ public:
+  explicit ShakeStage(const ShakeParams& p) : p_(p) {}
+  void replay(RunContext&) const {}
+  StageOutcome run(RunContext& ctx, const StageRun& s, nlohmann::json& entry) const;
+  static const char* end_text(bool reached);
+  static constexpr bool measured = false;
+
+ private:
+  const ShakeParams& p_;
+};
+
+inline CompressStage stage_of(const CompressParams& p) { return CompressStage(p); }
+inline TriaxialStage stage_of(const TriaxialParams& p) { return TriaxialStage(p); }
+inline DilateStage stage_of(const DilateParams& p) { return DilateStage(p); }
+inline ShakeStage stage_of(const ShakeParams& p) { return ShakeStage(p); }
+
+// The words of a stage that ran out of max_steps.
+extern const char* const kBudgetExhausted;
+
+}  // namespace gs::run

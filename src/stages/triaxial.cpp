@@ -1,0 +1,111 @@
+// Triaxial compression at constant mean stress P: level n has sigma_3 = P (1 + n step), sigma_1 = sigma_2 =
+// P (1 - n step / 2), each equilibrated within max_steps; the stage ends at the first level that is not (the
+// engine goes back to the last level that was) or beyond max_ratio. One row of DIR/triaxial.csv per
+// equilibrated level.
+#include <fmt/format.h>
+
+#include <memory>
+
+#include "grainstate/analysis/elasticity.hpp"
+#include "grainstate/analysis/fabric.hpp"
+#include "stages/stages.hpp"
+
+namespace gs::run {
+namespace {
+
+const std::vector<std::string> kTriaxialColumns = {
+    "level", "s3_over_s1", "sigma1", "sigma2", "sigma3", "eps1", "eps2", "eps3", "eps_v", "phi", "z_star",
+    "rattler_fraction", "chi", "chi_force", "c11", "c33", "c33_over_c11", "bulk_modulus", "shear_modulus", "steps"};
+
+struct Moduli {
+  double c11 = 0, c33 = 0, bulk = 0, shear = 0;
+};
+
+Moduli moduli_of(const RunContext& ctx, const Snapshot& snap, const analysis::Measurements& m) {
+  analysis::StiffnessOptions so;
+  so.material = ctx.scene.material;
+  so.tangential = ctx.material.friction > 0;
+  so.min_contacts = backbone_min_contacts(ctx.material.friction);
+  const auto em = analysis::elastic_moduli(snap, so, m);
+  return {0.5 * (em.stiffness[0][0] + em.stiffness[1][1]), em.c33, em.bulk_modulus, em.shear_modulus};
+}
+
+// The row of an equilibrated level (kTriaxialColumns), and its progress line.
+std::vector<double> level_row(const RunContext& ctx, const TriaxialParams& p, const TriaxialProgress& tp,
+                              const std::string& stage, double ratio, std::int64_t level_first) {
+  const Snapshot snap = ctx.engine->snapshot();
+  const auto m = analysis::measure(snap, backbone_min_contacts(ctx.material.friction));
+  const auto fab = analysis::fabric(snap, m.backbone);
+  const Moduli mod = p.moduli ? moduli_of(ctx, snap, m) : Moduli{};
+  const auto& r = ctx.engine->report();
+  std::array<double, 3> eps{};
+  for (int a = 0; a < 3; ++a) eps[a] = (tp.l0[a] - r.length[a]) / tp.l0[a];
+  const double c33_over_c11 = mod.c33 > 0 ? mod.c33 / mod.c11 : 0.0;
+  if (ctx.options.progress)
+    fmt::print(stderr, "[{}] sigma3/sigma1 = {:.4f} in equilibrium after {} steps: eps3 {:.3e}  phi {:.5f}  "
+               "z* {:.3f}  chi {:.4f}  C33/C11 {:.4f}\n", stage, ratio, r.step - level_first, eps[2],
+               m.solid_fraction, m.backbone.z_star, fab.chi, c33_over_c11);
+  return {static_cast<double>(tp.level), ratio, m.stress[0][0], m.stress[1][1], m.stress[2][2], eps[0], eps[1],
+          eps[2], eps[0] + eps[1] + eps[2], m.solid_fraction, m.backbone.z_star, m.backbone.rattler_fraction,
+          fab.chi, fab.chi_force, mod.c11, mod.c33, c33_over_c11, mod.bulk, mod.shear,
+          static_cast<double>(r.step - level_first)};
+}
+
+}  // namespace
+
+void TriaxialStage::replay(RunContext& ctx) const { ctx.hold_pressure(p_.pressure); }
+
+StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::json& entry) const {
+  const double P = p_.pressure;
+  ctx.target = P;
+  TriaxialProgress& tp = ctx.triaxial(s.resumed ? ctx.resume_position().triaxial.value_or(TriaxialProgress{})
+                                                : TriaxialProgress{0, ctx.engine->report().length, nlohmann::json::array()});
+  std::unique_ptr<CsvLog> csv;
+  if (ctx.writes()) csv = std::make_unique<CsvLog>(ctx.options.out_dir + "/triaxial.csv", kTriaxialColumns, s.resumed);
+  double sustained = 0, failed = 0;
+  for (const auto& row : tp.rows) sustained = row.at(1).get<double>();
+  bool ok = true;
+  EngineCheckpoint last_ok;  // the last equilibrated level: the stage ends there
+  std::array<double, 3> last_sigma{P, P, P};
+  for (;; ++tp.level) {
+    const double x = p_.stress_step * tp.level;
+    const std::array<double, 3> sigma = {P * (1 - x / 2), P * (1 - x / 2), P * (1 + x)};
+    const double ratio = sigma[2] / sigma[0];
+    if (ratio > p_.max_ratio * (1 + 1e-12)) break;
+    ctx.config.cell = ctx.stress_control(sigma);
+    ctx.engine->set_cell_control(ctx.config.cell);
+    const std::int64_t level_first = ctx.engine->report().step;
+    if (!ctx.equilibrate(s.stage.name, sigma, level_first + p_.max_steps)) {
+      failed = ratio;
+      ok = false;
+      if (ctx.options.progress)
+        fmt::print(stderr, "[{}] sigma3/sigma1 = {:.4f}: no equilibrium within {} steps; the largest sustained "
+                   "ratio is {:.4f}{}\n", s.stage.name, ratio, p_.max_steps, sustained,
+                   tp.rows.empty() ? "" : " (the stage ends in that level's state)");
+      if (!last_ok.state.particles.id.empty()) {
+        ctx.config.cell = ctx.stress_control(last_sigma);
+        ctx.engine = make_engine(last_ok, ctx.config);
+      }
+      break;
+    }
+    last_ok = ctx.engine->checkpoint();
+    last_sigma = sigma;
+    const std::vector<double> row = level_row(ctx, p_, tp, s.stage.name, ratio, level_first);
+    if (csv) {
+      csv->row(row);
+      csv->flush();
+    }
+    tp.rows.push_back(row);
+    sustained = ratio;
+  }
+  entry["largest_sustained_ratio"] = sustained;
+  entry["failed_ratio"] = failed;
+  entry["levels"] = tp.rows.size();
+  entry["columns"] = kTriaxialColumns;
+  entry["rows"] = tp.rows;
+  return {ok || !last_ok.state.particles.id.empty(), ctx.engine->report().step - s.first_step};
+}
+
+const char* TriaxialStage::end_text(bool) { return "triaxial loading ended"; }
+
+}  // namespace gs::run
