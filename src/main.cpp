@@ -56,6 +56,166 @@ StateMaterial state_material(const gs::StateFileInfo& info, const std::string& p
   return s;
 }
 
+// ---- the subcommands: their options and what they do ----------------------------------------------------
+
+struct RunArgs {
+  std::string scene_path, out_dir, backend, resume;
+  std::vector<std::string> overrides;
+  bool quiet = false;
+};
+CLI::App* add_run(CLI::App& app, RunArgs& a, int& threads) {
+  auto* run = app.add_subcommand("run", "run a scene file");
+  run->add_option("scene", a.scene_path, "scene file (TOML); see docs/scene.md")->required();
+  run->add_option("--out,-o", a.out_dir, "output folder (created)")->required();
+  run->add_option("--set", a.overrides, "override a scene key, e.g. --set sample.particles=1000")->take_all();
+  run->add_option("--backend", a.backend, "serial | openmp | cuda | default (overrides numerics.backend)");
+  run->add_flag("--quiet,-q", a.quiet, "no progress lines");
+  run->add_option("--threads", threads, "host threads for the OpenMP backend");
+  run->add_option("--resume", a.resume,
+                  "continue an interrupted run of the same scene from its checkpoint (DIR/checkpoint.h5), bit for bit "
+                  "on the same backend and thread count");
+  return run;
+}
+int run_command(const RunArgs& a) {
+  const gs::Scene scene = gs::load_scene(a.scene_path, a.overrides);
+  if (std::filesystem::exists(a.out_dir + "/state.h5") && !a.quiet)
+    fmt::print(stderr, "note: '{}' holds an earlier run; its files will be replaced\n", a.out_dir);
+  gs::RunOptions opt;
+  opt.out_dir = a.out_dir;
+  opt.progress = !a.quiet;
+  opt.backend = a.backend;
+  opt.resume = a.resume;
+  const auto res = gs::run_scene(scene, opt);
+  fmt::print("{}: phi {:.4f}  z* {:.3f}  x0 {:.2f} %  P {:.4g} Pa  equilibrium {}  steps {}  {:.1f} s\n",
+             scene.name, res.measurements.solid_fraction, res.measurements.backbone.z_star,
+             100 * res.measurements.backbone.rattler_fraction, res.measurements.pressure,
+             res.equilibrium ? "yes" : "NO", res.steps, res.wall_seconds);
+  fmt::print("wrote {}/state.h5, checkpoint.h5, summary.json, log.csv, particles.pvd, contacts.pvd\n", a.out_dir);
+  return 0;
+}
+
+struct AnalyzeArgs {
+  std::string state_path;
+  double friction = -1;
+  gs::analysis::OrderOptions order;
+};
+CLI::App* add_analyze(CLI::App& app, AnalyzeArgs& a) {
+  auto* analyze = app.add_subcommand("analyze", "print the measurements of a state file as JSON");
+  analyze->add_option("state", a.state_path, "state file (state.h5)")->required();
+  analyze->add_option("--friction", a.friction,
+                      "friction coefficient deciding the rattler rule (default: from the state's scene)");
+  analyze->add_option("--q6-cutoff", a.order.cutoff, "bond length for q6, in mean diameters")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  analyze->add_option("--q6-bond", a.order.bond_threshold, "normalised q6 product making a bond solid-like")
+      ->capture_default_str();
+  analyze->add_option("--q6-bonds", a.order.min_solid_bonds, "solid-like bonds making a particle crystalline")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  return analyze;
+}
+int analyze_command(const AnalyzeArgs& a) {
+  gs::StateFileInfo info;
+  const auto snap = gs::read_state(a.state_path, &info);
+  const double mu = state_material(info, a.state_path, a.friction).material.friction;
+  const auto m = gs::analysis::measure(snap, gs::backbone_min_contacts(mu));
+  auto j = gs::measurements_json(m);
+  j["state"] = a.state_path;
+  j["step"] = snap.state.step;
+  j["time"] = snap.state.time;
+  j["fabric"] = gs::fabric_json(gs::analysis::fabric(snap, m.backbone));
+  j["force_histogram"] = gs::histogram_json(gs::analysis::force_histogram(snap, m.backbone));
+  j["bond_order"] = gs::order_json(gs::analysis::bond_order(snap.state, a.order), a.order);
+  std::cout << j.dump(2) << "\n";
+  return 0;
+}
+
+struct ModuliArgs {
+  std::string path, tangential = "auto", sliding = "stick";
+  bool prestress = false, probe = false;
+  double friction = -1;
+};
+CLI::App* add_moduli(CLI::App& app, ModuliArgs& a) {
+  auto* moduli = app.add_subcommand("moduli", "elastic moduli of an equilibrium state from its stiffness matrix (JSON)");
+  moduli->add_option("state", a.path, "state file (state.h5)")->required();
+  moduli->add_option("--tangential", a.tangential,
+                     "tangential stiffness K_T and rotations: auto (when the state is frictional), on (also for "
+                     "frictionless states, as the letter does for A), off (central forces only)")
+      ->check(CLI::IsMember({"auto", "on", "off"}))->capture_default_str();
+  moduli->add_flag("--prestress", a.prestress, "include the geometric (prestress) terms of the normal forces");
+  moduli->add_option("--sliding", a.sliding,
+                     "contacts at the Coulomb limit: stick (elastic, as for small reversible increments) or free "
+                     "(no tangential stiffness)")
+      ->check(CLI::IsMember({"stick", "free"}))->capture_default_str();
+  moduli->add_option("--friction", a.friction, "friction deciding the rattler rule (default: from the state)");
+  moduli->add_flag("--probe", a.probe,
+                   "also probe C_ab (a, b <= 3) with the dynamic engine (+-1e-6 axial strains, re-equilibrated); "
+                   "includes prestress, so compare with --prestress");
+  return moduli;
+}
+int moduli_command(const ModuliArgs& a) {
+  gs::StateFileInfo info;
+  const auto snap = gs::read_state(a.path, &info);
+  const auto sm = state_material(info, a.path, a.friction);
+  gs::analysis::StiffnessOptions so;
+  so.material = sm.material;
+  so.tangential = a.tangential == "on" || (a.tangential == "auto" && sm.frictional_state);
+  so.prestress = a.prestress;
+  so.sliding = a.sliding == "free" ? gs::analysis::StiffnessOptions::Sliding::Free
+                                   : gs::analysis::StiffnessOptions::Sliding::Stick;
+  so.min_contacts = gs::backbone_min_contacts(sm.material.friction);
+  const auto meas = gs::analysis::measure(snap, so.min_contacts);
+  const auto m = gs::analysis::elastic_moduli(snap, so, meas);
+  auto j = gs::moduli_json(m, so);
+  j["state"] = a.path;
+  j["pressure"] = meas.pressure;
+  j["phi"] = meas.solid_fraction;
+  j["z_star"] = meas.backbone.z_star;
+  j["rattler_fraction"] = meas.backbone.rattler_fraction;
+  if (a.probe) {
+    gs::MaterialParams pm = sm.material;
+    // a frictionless state probed with tangential stiffness: friction too large to slide
+    if (so.tangential && !sm.frictional_state) pm.friction = 1e3;
+    if (!so.tangential) pm.friction = 0;
+    const auto d = gs::probe_moduli(snap, pm, gs::ProbeOptions{});
+    j["probe"] = {{"c", d.c}, {"converged", d.converged}, {"steps", d.steps}, {"seconds", d.seconds},
+                  {"note", "c[b][a] = d sigma_b / d eps_a from the dynamic engine, prestress included"}};
+  }
+  std::cout << j.dump(2) << "\n";
+  return 0;
+}
+
+struct ExportArgs {
+  std::string in, out;
+};
+CLI::App* add_export(CLI::App& app, ExportArgs& a) {
+  auto* export_lammps = app.add_subcommand("export-lammps", "write a state as a LAMMPS data file (atom_style sphere)");
+  export_lammps->add_option("state", a.in, "state file (state.h5)")->required();
+  export_lammps->add_option("data", a.out, "LAMMPS data file to write")->required();
+  return export_lammps;
+}
+int export_command(const ExportArgs& a) {
+  gs::write_lammps_data(a.out, gs::read_state(a.in));
+  fmt::print("wrote {} ({})\n", a.out, "atom_style sphere; read_data it in LAMMPS");
+  return 0;
+}
+
+// Kokkos takes its own arguments; we pass only the thread count. Kokkos starts every backend it was built
+// with: a CUDA build needs a usable GPU even for --backend serial. False (and a message) when it cannot start.
+// `kargs` holds the arguments given to Kokkos for as long as it runs.
+bool start_kokkos(std::optional<Kokkos::ScopeGuard>& kokkos, std::vector<std::string>& kargs, int threads) {
+  if (threads > 0) kargs.push_back(kokkos_threads_flag(threads));
+  std::vector<char*> kargv;
+  for (auto& s : kargs) kargv.push_back(s.data());
+  int kargc = static_cast<int>(kargv.size());
+  try {
+    kokkos.emplace(kargc, kargv.data());
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "error: cannot start Kokkos {}.{}.{}: {}\n", KOKKOS_VERSION / 10000, KOKKOS_VERSION / 100 % 100,
+               KOKKOS_VERSION % 100, e.what());
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -67,60 +227,14 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int threads = 0;
   app.add_option("--threads", threads, "host threads for the OpenMP backend (default: all cores / OMP_NUM_THREADS)");
-
-  auto* run = app.add_subcommand("run", "run a scene file");
-  std::string scene_path, out_dir, backend;
-  std::vector<std::string> overrides;
-  bool quiet = false;
-  run->add_option("scene", scene_path, "scene file (TOML); see docs/scene.md")->required();
-  run->add_option("--out,-o", out_dir, "output folder (created)")->required();
-  run->add_option("--set", overrides, "override a scene key, e.g. --set sample.particles=1000")->take_all();
-  run->add_option("--backend", backend, "serial | openmp | cuda | default (overrides numerics.backend)");
-  run->add_flag("--quiet,-q", quiet, "no progress lines");
-  run->add_option("--threads", threads, "host threads for the OpenMP backend");
-  std::string resume;
-  run->add_option("--resume", resume,
-                  "continue an interrupted run of the same scene from its checkpoint (DIR/checkpoint.h5), bit for bit "
-                  "on the same backend and thread count");
-
-  auto* analyze = app.add_subcommand("analyze", "print the measurements of a state file as JSON");
-  std::string state_path;
-  analyze->add_option("state", state_path, "state file (state.h5)")->required();
-  double analyze_friction = -1;
-  analyze->add_option("--friction", analyze_friction,
-                      "friction coefficient deciding the rattler rule (default: from the state's scene)");
-  gs::analysis::OrderOptions order_opt;
-  analyze->add_option("--q6-cutoff", order_opt.cutoff, "bond length for q6, in mean diameters")
-      ->check(CLI::PositiveNumber)->capture_default_str();
-  analyze->add_option("--q6-bond", order_opt.bond_threshold, "normalised q6 product making a bond solid-like")
-      ->capture_default_str();
-  analyze->add_option("--q6-bonds", order_opt.min_solid_bonds, "solid-like bonds making a particle crystalline")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
-
-  auto* moduli = app.add_subcommand("moduli", "elastic moduli of an equilibrium state from its stiffness matrix (JSON)");
-  std::string moduli_path, tangential = "auto", sliding = "stick";
-  bool prestress = false, probe = false;
-  double moduli_friction = -1;
-  moduli->add_option("state", moduli_path, "state file (state.h5)")->required();
-  moduli->add_option("--tangential", tangential,
-                     "tangential stiffness K_T and rotations: auto (when the state is frictional), on (also for "
-                     "frictionless states, as the letter does for A), off (central forces only)")
-      ->check(CLI::IsMember({"auto", "on", "off"}))->capture_default_str();
-  moduli->add_flag("--prestress", prestress, "include the geometric (prestress) terms of the normal forces");
-  moduli->add_option("--sliding", sliding,
-                     "contacts at the Coulomb limit: stick (elastic, as for small reversible increments) or free "
-                     "(no tangential stiffness)")
-      ->check(CLI::IsMember({"stick", "free"}))->capture_default_str();
-  moduli->add_option("--friction", moduli_friction, "friction deciding the rattler rule (default: from the state)");
-  moduli->add_flag("--probe", probe,
-                   "also probe C_ab (a, b <= 3) with the dynamic engine (+-1e-6 axial strains, re-equilibrated); "
-                   "includes prestress, so compare with --prestress");
-
-  auto* export_lammps = app.add_subcommand("export-lammps", "write a state as a LAMMPS data file (atom_style sphere)");
-  std::string export_in, export_out;
-  export_lammps->add_option("state", export_in, "state file (state.h5)")->required();
-  export_lammps->add_option("data", export_out, "LAMMPS data file to write")->required();
-
+  RunArgs run_args;
+  AnalyzeArgs analyze_args;
+  ModuliArgs moduli_args;
+  ExportArgs export_args;
+  auto* run = add_run(app, run_args, threads);
+  auto* analyze = add_analyze(app, analyze_args);
+  auto* moduli = add_moduli(app, moduli_args);
+  auto* export_lammps = add_export(app, export_args);
   auto* backends = app.add_subcommand("backends", "list the Kokkos backends this build can run");
 
   try {
@@ -128,96 +242,19 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-
-  // Kokkos takes its own arguments; we pass only the thread count.
   std::vector<std::string> kargs = {argv[0]};
-  if (threads > 0) kargs.push_back(kokkos_threads_flag(threads));
-  std::vector<char*> kargv;
-  for (auto& s : kargs) kargv.push_back(s.data());
-  int kargc = static_cast<int>(kargv.size());
-  // Kokkos starts every backend it was built with: a CUDA build needs a usable GPU even for --backend serial.
   std::optional<Kokkos::ScopeGuard> kokkos;
-  try {
-    kokkos.emplace(kargc, kargv.data());
-  } catch (const std::exception& e) {
-    fmt::print(stderr, "error: cannot start Kokkos {}.{}.{}: {}\n", KOKKOS_VERSION / 10000, KOKKOS_VERSION / 100 % 100,
-               KOKKOS_VERSION % 100, e.what());
-    return 1;
-  }
+  if (!start_kokkos(kokkos, kargs, threads)) return 1;
 
   try {
     if (*backends) {
       for (const auto& b : gs::available_backends()) std::cout << b << "\n";
       return 0;
     }
-    if (*analyze) {
-      gs::StateFileInfo info;
-      const auto snap = gs::read_state(state_path, &info);
-      const double mu = state_material(info, state_path, analyze_friction).material.friction;
-      const auto m = gs::analysis::measure(snap, gs::backbone_min_contacts(mu));
-      auto j = gs::measurements_json(m);
-      j["state"] = state_path;
-      j["step"] = snap.state.step;
-      j["time"] = snap.state.time;
-      j["fabric"] = gs::fabric_json(gs::analysis::fabric(snap, m.backbone));
-      j["force_histogram"] = gs::histogram_json(gs::analysis::force_histogram(snap, m.backbone));
-      j["bond_order"] = gs::order_json(gs::analysis::bond_order(snap.state, order_opt), order_opt);
-      std::cout << j.dump(2) << "\n";
-      return 0;
-    }
-    if (*export_lammps) {
-      gs::write_lammps_data(export_out, gs::read_state(export_in));
-      fmt::print("wrote {} ({})\n", export_out, "atom_style sphere; read_data it in LAMMPS");
-      return 0;
-    }
-    if (*moduli) {
-      gs::StateFileInfo info;
-      const auto snap = gs::read_state(moduli_path, &info);
-      const auto sm = state_material(info, moduli_path, moduli_friction);
-      gs::analysis::StiffnessOptions so;
-      so.material = sm.material;
-      so.tangential = tangential == "on" || (tangential == "auto" && sm.frictional_state);
-      so.prestress = prestress;
-      so.sliding = sliding == "free" ? gs::analysis::StiffnessOptions::Sliding::Free
-                                     : gs::analysis::StiffnessOptions::Sliding::Stick;
-      so.min_contacts = gs::backbone_min_contacts(sm.material.friction);
-      const auto meas = gs::analysis::measure(snap, so.min_contacts);
-      const auto m = gs::analysis::elastic_moduli(snap, so, meas);
-      auto j = gs::moduli_json(m, so);
-      j["state"] = moduli_path;
-      j["pressure"] = meas.pressure;
-      j["phi"] = meas.solid_fraction;
-      j["z_star"] = meas.backbone.z_star;
-      j["rattler_fraction"] = meas.backbone.rattler_fraction;
-      if (probe) {
-        gs::MaterialParams pm = sm.material;
-        // a frictionless state probed with tangential stiffness: friction too large to slide
-        if (so.tangential && !sm.frictional_state) pm.friction = 1e3;
-        if (!so.tangential) pm.friction = 0;
-        const auto d = gs::probe_moduli(snap, pm, gs::ProbeOptions{});
-        j["probe"] = {{"c", d.c}, {"converged", d.converged}, {"steps", d.steps}, {"seconds", d.seconds},
-                      {"note", "c[b][a] = d sigma_b / d eps_a from the dynamic engine, prestress included"}};
-      }
-      std::cout << j.dump(2) << "\n";
-      return 0;
-    }
-    if (*run) {
-      const gs::Scene scene = gs::load_scene(scene_path, overrides);
-      if (std::filesystem::exists(out_dir + "/state.h5") && !quiet)
-        fmt::print(stderr, "note: '{}' holds an earlier run; its files will be replaced\n", out_dir);
-      gs::RunOptions opt;
-      opt.out_dir = out_dir;
-      opt.progress = !quiet;
-      opt.backend = backend;
-      opt.resume = resume;
-      const auto res = gs::run_scene(scene, opt);
-      fmt::print("{}: phi {:.4f}  z* {:.3f}  x0 {:.2f} %  P {:.4g} Pa  equilibrium {}  steps {}  {:.1f} s\n",
-                 scene.name, res.measurements.solid_fraction, res.measurements.backbone.z_star,
-                 100 * res.measurements.backbone.rattler_fraction, res.measurements.pressure,
-                 res.equilibrium ? "yes" : "NO", res.steps, res.wall_seconds);
-      fmt::print("wrote {}/state.h5, checkpoint.h5, summary.json, log.csv, particles.pvd, contacts.pvd\n", out_dir);
-      return 0;
-    }
+    if (*analyze) return analyze_command(analyze_args);
+    if (*export_lammps) return export_command(export_args);
+    if (*moduli) return moduli_command(moduli_args);
+    if (*run) return run_command(run_args);
   } catch (const gs::SceneError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 1;
