@@ -186,7 +186,9 @@ std::vector<double> pressure_list(Table& t, const toml::table& table, StageKind 
   if (!pn || !pn->is_array()) return sweep;
   if (kind != StageKind::Compress && kind != StageKind::Triaxial) return sweep;  // rejected as another kind's key
   require(kind == StageKind::Compress, t, "pressure", "may be a list only for compress stages");
-  const schema::Range& range = schema::kind_fields(static_cast<const CompressParams*>(nullptr)).front().range;
+  schema::Range range;  // each value: the range of a compress stage's `pressure`
+  for (const auto& f : schema::kind_fields(static_cast<const CompressParams*>(nullptr)))
+    if (std::string(f.key) == "pressure") range = f.range;
   for (const auto& v : *pn->as_array()) {
     if (!v.is_number()) t.fail("pressure", "must be a number or a list of numbers (Pa)");
     sweep.push_back(v.is_integer() ? static_cast<double>(v.as_integer()->get()) : v.as_floating_point()->get());

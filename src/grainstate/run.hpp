@@ -1,6 +1,7 @@
 #pragma once
-// The run loop: a scene's stages on one engine, with the stage controller (equilibrium, budget,
-// blow-up), progress output and IO at intervals.
+// The run loop: a scene's stages in order on one run context (src/run/context.hpp: the engine, the
+// Agnolin-Roux criterion, the blow-up guard, the output schedule, the resume position), each stage driven by
+// the type of its kind (src/stages/).
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>

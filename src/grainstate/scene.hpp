@@ -1,6 +1,7 @@
 #pragma once
-// Scene files: TOML text -> validated, unit-checked parameters. Every key is documented in
-// docs/scene.md; unknown keys, wrong types and out-of-range values are errors that name the key.
+// Scene files: TOML text -> validated, unit-checked parameters. The keys, their ranges and doc lines are one
+// table (src/scene/schema.hpp), every key of it documented in docs/scene.md (tested); unknown keys, keys of
+// another stage kind, wrong types and out-of-range values are errors that name the key.
 #include <cstdint>
 #include <optional>
 #include <stdexcept>
