@@ -78,6 +78,7 @@ set(GS_WARN -Wall -Wextra -Wno-unused-parameter)
 
 # ---- kernels: device code, Kokkos only ---------------------------------------------------------
 add_library(gs_kernels
+  kernels/cell_control.cpp
   kernels/engine.cpp)
 target_include_directories(gs_kernels PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 target_link_libraries(gs_kernels PUBLIC Kokkos::kokkos)

@@ -2,19 +2,21 @@
 
 #include <cmath>
 
+#include "grainstate/kernels/contact_formulas.hpp"
+
 namespace gs::analysis {
 
 std::array<std::array<double, 3>, 3> stress_tensor(const Snapshot& s) {
-  std::array<std::array<double, 3>, 3> sig{};
+  double virial[6] = {0, 0, 0, 0, 0, 0};  // Voigt order, as the pair loop sums it
   for (const auto& c : s.contacts) {
     const double d = std::sqrt(c.branch[0] * c.branch[0] + c.branch[1] * c.branch[1] + c.branch[2] * c.branch[2]);
-    for (int a = 0; a < 3; ++a)
-      for (int b = 0; b < 3; ++b) {
-        const double fa = c.normal_force * c.branch[a] / d + c.tangential_force[a];
-        const double fb = c.normal_force * c.branch[b] / d + c.tangential_force[b];
-        sig[a][b] += 0.5 * (fa * c.branch[b] + fb * c.branch[a]);  // symmetric part of F ⊗ r
-      }
+    std::array<double, 3> f;
+    for (int a = 0; a < 3; ++a) f[a] = c.normal_force * c.branch[a] / d + c.tangential_force[a];
+    contact::add_virial(virial, f, c.branch);
   }
+  std::array<std::array<double, 3>, 3> sig{{{virial[0], virial[5], virial[4]},
+                                            {virial[5], virial[1], virial[3]},
+                                            {virial[4], virial[3], virial[2]}}};
   const auto& p = s.state.particles;
   for (std::size_t i = 0; i < p.size(); ++i)
     for (int a = 0; a < 3; ++a)

@@ -1,12 +1,4 @@
-// HDF5 state files. Layout (format "grainstate-state", version 1):
-//   /            attrs: format, version, time, step, stage, scene_toml, parameters
-//   /cell        length[3], rate[3]
-//   /particles   id[N] (int64), position[N][3], velocity[N][3], force[N][3], radius[N], mass[N],
-//                angular_velocity[N][3] (frictional samples only)
-//   /contacts    pairs[Nc][2] (int32, particle indices), overlap[Nc], normal_force[Nc], branch[Nc][3],
-//                tangential_force[Nc][3], sliding[Nc] (int, 1 at the Coulomb limit)
-// Files of a frictionless sample written before tangential_force and sliding were added (same version)
-// read with zero tangential forces; a frictional sample's file (angular_velocity present) must hold them.
+// HDF5 state files and checkpoints: the layout and its versions are documented in grainstate/io.hpp.
 #include <hdf5.h>
 #include <fmt/format.h>
 
@@ -18,7 +10,9 @@ namespace gs {
 namespace {
 
 constexpr const char* kFormat = "grainstate-state";
-constexpr int kVersion = 1;
+constexpr int kVersion = 2;                // what the writers write
+constexpr int kOldestStateVersion = 1;     // the oldest state layout read_state still reads
+constexpr int kOldestCheckpointVersion = 2;  // the oldest checkpoint layout read_checkpoint still reads
 
 struct Handle {  // closes any HDF5 id
   hid_t id;
@@ -117,12 +111,28 @@ class Reader {
     return s;
   }
 
+  // An attribute of the file (where empty) or of the group `where`.
   template <class T>
-  T scalar_attr(const char* name) const {
-    if (H5Aexists(file_, name) <= 0) fail(std::string("missing attribute '") + name + "'");
-    Handle attr{H5Aopen(file_, name, H5P_DEFAULT), H5Aclose};
+  T scalar_attr(const char* name, const std::string& where = "") const {
+    const hid_t obj = where.empty() ? file_ : H5Oopen(file_, where.c_str(), H5P_DEFAULT);
+    if (obj < 0) fail("missing group '" + where + "'");
+    Handle owned{where.empty() ? -1 : obj, H5Oclose};
+    const std::string full = where.empty() ? std::string(name) : where + "@" + name;
+    if (H5Aexists(obj, name) <= 0) fail("missing attribute '" + full + "'");
+    Handle attr{H5Aopen(obj, name, H5P_DEFAULT), H5Aclose};
     T v{};
-    if (H5Aread(attr, h5type<T>(), &v) < 0) fail(std::string("cannot read attribute '") + name + "'");
+    if (H5Aread(attr, h5type<T>(), &v) < 0) fail("cannot read attribute '" + full + "'");
+    return v;
+  }
+
+  // The file's format version, refused unless oldest <= version <= kVersion; `what` names the reader.
+  int version(int oldest, const char* what) const {
+    const int v = scalar_attr<int>("version");
+    if (v < oldest || v > kVersion) {
+      const std::string readable =
+          oldest == kVersion ? fmt::format("version {}", kVersion) : fmt::format("versions {} to {}", oldest, kVersion);
+      fail(fmt::format("format version {}: this build reads {} of format {} only", v, what, readable));
+    }
     return v;
   }
 
@@ -222,6 +232,120 @@ void write_state(const std::string& path, const Snapshot& s, const StateFileInfo
   write_atomically(path, [&](hid_t file) { write_state_groups(file, s, info); });
 }
 
+namespace {
+// The step report's fields as attributes of /checkpoint/engine (length, rate and finite follow from the
+// state); f(name, field) for each, in one list for the writer and the reader.
+template <class Report, class F>
+void report_fields(Report& r, F&& f) {
+  f("step", r.step);
+  f("time", r.time);
+  f("dt", r.dt);
+  f("kinetic_energy", r.kinetic_energy);
+  f("loaded_kinetic_energy", r.loaded_kinetic_energy);
+  f("rotational_energy", r.rotational_energy);
+  f("friction_work", r.friction_work);
+  f("tangential_energy", r.tangential_energy);
+  f("stiffness_loss", r.stiffness_loss);
+  f("sliding_contacts", r.sliding_contacts);
+  f("collisions", r.collisions);
+  f("mean_mobilised_friction", r.mean_mobilised_friction);
+  f("elastic_energy", r.elastic_energy);
+  f("dissipated_energy", r.dissipated_energy);
+  f("max_force", r.max_force);
+  f("max_torque", r.max_torque);
+  f("max_overlap_ratio", r.max_overlap_ratio);
+  f("max_contact_frequency", r.max_contact_frequency);
+  f("affine_modulus", r.affine_modulus);
+  f("contacts", r.contacts);
+  f("rebuilds", r.rebuilds);
+}
+
+Handle create_group(hid_t parent, const char* name) {
+  const hid_t g = H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (g < 0) throw IoError(fmt::format("cannot create group '{}'", name));
+  return Handle{g, H5Gclose};
+}
+
+void write_engine_group(hid_t parent, const EngineCheckpoint& ck) {
+  Handle g = create_group(parent, "engine");
+  const auto& p = ck.state.particles;
+  const hsize_t n = p.size();
+  write_dataset(g, "position", flat(p.position).data(), n, 3);
+  write_dataset(g, "velocity", flat(p.velocity).data(), n, 3);
+  if (ck.frictional()) write_dataset(g, "angular_velocity", flat(p.angular_velocity).data(), n, 3);
+  write_dataset(g, "force", flat(ck.force).data(), n, 3);
+  if (ck.frictional()) write_dataset(g, "torque", flat(ck.torque).data(), n, 3);
+  write_dataset(g, "cell_length", ck.state.cell.length.data(), 3, 1);
+  write_dataset(g, "cell_rate", ck.state.cell.rate.data(), 3, 1);
+  write_dataset(g, "stress", ck.report.stress.data(), 6, 1);
+  write_dataset(g, "contact_virial", ck.contact_virial.data(), 6, 1);
+  write_scalar_attr<double>(g, "contact_range", ck.contact_range);
+  report_fields(ck.report, [&](const char* name, const auto& v) { write_scalar_attr(g, name, v); });
+}
+
+void write_neighbors_group(hid_t parent, const EngineCheckpoint::Neighbors& nl) {
+  Handle g = create_group(parent, "neighbors");
+  write_dataset(g, "offsets", nl.offsets.data(), nl.offsets.size(), 1);
+  write_dataset(g, "neighbors", nl.neighbors.data(), nl.neighbors.size(), 1);
+  write_dataset(g, "reduced_at_build", flat(nl.reduced_at_build).data(), nl.reduced_at_build.size(), 3);
+  write_dataset(g, "length_at_build", nl.length_at_build.data(), 3, 1);
+  write_scalar_attr<int>(g, "builds", nl.builds);
+  write_scalar_attr<double>(g, "cutoff", nl.cutoff);
+  write_scalar_attr<double>(g, "skin", nl.skin);
+}
+
+void write_history_group(hid_t parent, const EngineCheckpoint::History& h) {
+  Handle g = create_group(parent, "history");
+  write_dataset(g, "force", flat(h.force).data(), h.force.size(), 3);
+  write_dataset(g, "overlap", h.overlap.data(), h.overlap.size(), 1);
+}
+
+template <std::size_t N>
+void read_array(const Reader& r, const std::string& name, std::array<double, N>& out) {
+  const auto v = r.dataset_rows<double>(name, 1, N);
+  for (std::size_t a = 0; a < N; ++a) out[a] = v[a];
+}
+
+void read_engine_group(const Reader& r, bool frictional, EngineCheckpoint& ck) {
+  const hsize_t n = ck.state.particles.size();
+  auto& p = ck.state.particles;
+  p.position = unflat(r.dataset_rows<double>("checkpoint/engine/position", 3, n));
+  p.velocity = unflat(r.dataset_rows<double>("checkpoint/engine/velocity", 3, n));
+  if (frictional) {
+    p.angular_velocity = unflat(r.dataset_rows<double>("checkpoint/engine/angular_velocity", 3, n));
+    ck.torque = unflat(r.dataset_rows<double>("checkpoint/engine/torque", 3, n));
+  }
+  ck.force = unflat(r.dataset_rows<double>("checkpoint/engine/force", 3, n));
+  read_array(r, "checkpoint/engine/cell_length", ck.state.cell.length);
+  read_array(r, "checkpoint/engine/cell_rate", ck.state.cell.rate);
+  read_array(r, "checkpoint/engine/stress", ck.report.stress);
+  read_array(r, "checkpoint/engine/contact_virial", ck.contact_virial);
+  ck.contact_range = r.scalar_attr<double>("contact_range", "checkpoint/engine");
+  report_fields(ck.report, [&](const char* name, auto& v) {
+    v = r.scalar_attr<std::decay_t<decltype(v)>>(name, "checkpoint/engine");
+  });
+  ck.report.length = ck.state.cell.length;
+  ck.report.rate = ck.state.cell.rate;
+}
+
+void read_neighbors_group(const Reader& r, hsize_t n, EngineCheckpoint::Neighbors& nl) {
+  nl.offsets = r.dataset_rows<int>("checkpoint/neighbors/offsets", 1, n + 1);
+  hsize_t slots = 0;
+  nl.neighbors = r.dataset<int>("checkpoint/neighbors/neighbors", 1, &slots);
+  if (nl.offsets.back() != static_cast<int>(slots)) r.fail("checkpoint neighbour list is inconsistent");
+  nl.reduced_at_build = unflat(r.dataset_rows<double>("checkpoint/neighbors/reduced_at_build", 3, n));
+  read_array(r, "checkpoint/neighbors/length_at_build", nl.length_at_build);
+  nl.builds = r.scalar_attr<int>("builds", "checkpoint/neighbors");
+  nl.cutoff = r.scalar_attr<double>("cutoff", "checkpoint/neighbors");
+  nl.skin = r.scalar_attr<double>("skin", "checkpoint/neighbors");
+}
+
+void read_history_group(const Reader& r, hsize_t slots, EngineCheckpoint::History& h) {
+  h.force = unflat(r.dataset_rows<double>("checkpoint/history/force", 3, slots));
+  h.overlap = r.dataset_rows<double>("checkpoint/history/overlap", 1, slots);
+}
+}  // namespace
+
 void write_checkpoint(const std::string& path, const EngineCheckpoint& ck, const Snapshot& view,
                       const StateFileInfo& info, const RunPosition& pos) {
   write_atomically(path, [&](hid_t file) {
@@ -229,27 +353,10 @@ void write_checkpoint(const std::string& path, const EngineCheckpoint& ck, const
     write_scalar_attr<int>(file, "run_stage", pos.stage);
     write_scalar_attr<std::int64_t>(file, "run_stage_first_step", pos.stage_first_step);
     write_string_attr(file, "run_progress", pos.progress);
-    Handle g{H5Gcreate2(file, "checkpoint", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose};
-    const auto& p = ck.state.particles;
-    const hsize_t n = p.size();
-    write_dataset(g, "position", flat(p.position).data(), n, 3);
-    write_dataset(g, "velocity", flat(p.velocity).data(), n, 3);
-    if (p.angular_velocity.size() == n) write_dataset(g, "angular_velocity", flat(p.angular_velocity).data(), n, 3);
-    write_dataset(g, "cell_length", ck.state.cell.length.data(), 3, 1);
-    write_dataset(g, "cell_rate", ck.state.cell.rate.data(), 3, 1);
-    write_dataset(g, "force", flat(ck.force).data(), n, 3);
-    if (!ck.torque.empty()) write_dataset(g, "torque", flat(ck.torque).data(), n, 3);
-    write_dataset(g, "offsets", ck.offsets.data(), ck.offsets.size(), 1);
-    write_dataset(g, "neighbors", ck.neighbors.data(), ck.neighbors.size(), 1);
-    write_dataset(g, "reduced_at_build", flat(ck.reduced_at_build).data(), ck.reduced_at_build.size(), 3);
-    write_dataset(g, "length_at_build", ck.length_at_build.data(), 3, 1);
-    const double nl[4] = {static_cast<double>(ck.builds), ck.cutoff, ck.skin, ck.contact_range};
-    write_dataset(g, "neighbor_scalars", nl, 4, 1);
-    if (!ck.torque.empty()) {
-      write_dataset(g, "history_force", flat(ck.history_force).data(), ck.history_force.size(), 3);
-      write_dataset(g, "history_overlap", ck.history_overlap.data(), ck.history_overlap.size(), 1);
-    }
-    write_dataset(g, "scalars", ck.scalars.data(), ck.scalars.size(), 1);
+    Handle g = create_group(file, "checkpoint");
+    write_engine_group(g, ck);
+    write_neighbors_group(g, ck.neighbors);
+    if (ck.frictional()) write_history_group(g, ck.history);
   });
 }
 
@@ -258,42 +365,13 @@ EngineCheckpoint read_checkpoint(const std::string& path, RunPosition* pos, Stat
   Handle file{H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose};
   Reader r(file, path);
   if (H5Lexists(file, "checkpoint", H5P_DEFAULT) <= 0) r.fail("a state file, not a checkpoint (no /checkpoint)");
+  r.version(kOldestCheckpointVersion, "checkpoints");
   EngineCheckpoint ck;
   ck.state = snap.state;
-  const hsize_t n = snap.state.particles.size();
-  auto& p = ck.state.particles;
-  p.position = unflat(r.dataset_rows<double>("checkpoint/position", 3, n));
-  p.velocity = unflat(r.dataset_rows<double>("checkpoint/velocity", 3, n));
-  const bool friction = H5Lexists(file, "checkpoint/torque", H5P_DEFAULT) > 0;
-  if (friction) {
-    p.angular_velocity = unflat(r.dataset_rows<double>("checkpoint/angular_velocity", 3, n));
-    ck.torque = unflat(r.dataset_rows<double>("checkpoint/torque", 3, n));
-  }
-  auto L = r.dataset_rows<double>("checkpoint/cell_length", 1, 3);
-  auto rate = r.dataset_rows<double>("checkpoint/cell_rate", 1, 3);
-  for (int a = 0; a < 3; ++a) {
-    ck.state.cell.length[a] = L[a];
-    ck.state.cell.rate[a] = rate[a];
-  }
-  ck.force = unflat(r.dataset_rows<double>("checkpoint/force", 3, n));
-  ck.offsets = r.dataset_rows<int>("checkpoint/offsets", 1, n + 1);
-  hsize_t slots = 0;
-  ck.neighbors = r.dataset<int>("checkpoint/neighbors", 1, &slots);
-  if (ck.offsets.back() != static_cast<int>(slots)) r.fail("checkpoint neighbour list is inconsistent");
-  ck.reduced_at_build = unflat(r.dataset_rows<double>("checkpoint/reduced_at_build", 3, n));
-  auto lb = r.dataset_rows<double>("checkpoint/length_at_build", 1, 3);
-  for (int a = 0; a < 3; ++a) ck.length_at_build[a] = lb[a];
-  auto nl = r.dataset_rows<double>("checkpoint/neighbor_scalars", 1, 4);
-  ck.builds = static_cast<int>(nl[0]);
-  ck.cutoff = nl[1];
-  ck.skin = nl[2];
-  ck.contact_range = nl[3];
-  if (friction) {
-    ck.history_force = unflat(r.dataset_rows<double>("checkpoint/history_force", 3, slots));
-    ck.history_overlap = r.dataset_rows<double>("checkpoint/history_overlap", 1, slots);
-  }
-  hsize_t ns = 0;
-  ck.scalars = r.dataset<double>("checkpoint/scalars", 1, &ns);
+  const bool frictional = H5Lexists(file, "checkpoint/engine/torque", H5P_DEFAULT) > 0;
+  read_engine_group(r, frictional, ck);
+  read_neighbors_group(r, ck.state.particles.size(), ck.neighbors);
+  if (frictional) read_history_group(r, ck.neighbors.neighbors.size(), ck.history);
   if (pos) {
     pos->stage = r.scalar_attr<int>("run_stage");
     pos->stage_first_step = r.scalar_attr<std::int64_t>("run_stage_first_step");
@@ -311,8 +389,7 @@ Snapshot read_state(const std::string& path, StateFileInfo* info) {
   if (file < 0) throw IoError(fmt::format("cannot open state file '{}' (truncated or corrupt?)", path));
   Reader r(file, path);
   if (r.string_attr("format") != kFormat) r.fail("not a grainstate state (attribute 'format')");
-  const int version = r.scalar_attr<int>("version");
-  if (version != kVersion) r.fail(fmt::format("unsupported version {}", version));
+  r.version(kOldestStateVersion, "state files");  // the state layout is the same in every version
 
   Snapshot s;
   s.state.time = r.scalar_attr<double>("time");

@@ -5,24 +5,28 @@
 
 #include "grainstate/kernels/contact_law.hpp"
 #include "grainstate/kernels/engine.hpp"
+#include "testing_samples.hpp"
 
 namespace {
 
-constexpr double kE = 70e9, kNu = 0.3, kD = 1e-3, kRho = 2500;
+using gs::testing::kDensity;
+using gs::testing::kDiameter;
+using gs::testing::kPoisson;
+using gs::testing::kYoung;
 
 gs::FrictionlessHertz law(double zeta) {
-  const double e_star = kE / (2 * (1 - kNu * kNu));
+  const double e_star = kYoung / (2 * (1 - kPoisson * kPoisson));
   return {gs::HertzNormal{e_star}, gs::ViscousDamping{zeta}, gs::NoFriction{}};
 }
 
 TEST(HertzNormal, ForceAndStiffnessMatchTheFormula) {
   const auto l = law(0.0);
-  const double e_tilde = kE / (1 - kNu * kNu);
+  const double e_tilde = kYoung / (1 - kPoisson * kPoisson);
   for (double h_over_a : {1e-6, 5e-5, 1e-3, 2e-2}) {
-    const double h = h_over_a * kD;
-    const double rstar = kD / 4;  // identical spheres of diameter a
+    const double h = h_over_a * kDiameter;
+    const double rstar = kDiameter / 4;  // identical spheres of diameter a
     gs::PairGeometry g{h, std::sqrt(rstar * h), 0.5, 0.0};
-    const double f_formula = e_tilde * std::sqrt(kD) / 3.0 * std::pow(h, 1.5);  // physics.md, identical spheres
+    const double f_formula = e_tilde * std::sqrt(kDiameter) / 3.0 * std::pow(h, 1.5);  // physics.md, identical spheres
     EXPECT_NEAR(l.normal.force(g), f_formula, 1e-12 * f_formula);
     EXPECT_NEAR(l.normal.stiffness(g), 1.5 * f_formula / h, 1e-12 * f_formula / h);
     // stiffness is the derivative of the force
@@ -38,7 +42,7 @@ TEST(HertzNormal, ForceAndStiffnessMatchTheFormula) {
 
 TEST(ViscousDamping, IsAFractionOfCritical) {
   const auto l = law(0.5);
-  const double h = 1e-7, rstar = kD / 4, m = 1e-6, hdot = 1e-3;
+  const double h = 1e-7, rstar = kDiameter / 4, m = 1e-6, hdot = 1e-3;
   gs::PairGeometry g{h, std::sqrt(rstar * h), m, hdot};
   const auto r = l.normal_force(g);
   EXPECT_NEAR(r.force - r.elastic, 0.5 * 2 * std::sqrt(m * r.stiffness) * hdot, 1e-12);
@@ -55,22 +59,22 @@ struct Collision {
 Collision collide(const std::string& backend, double zeta, double dt_factor) {
   gs::State s;
   s.particles.resize(2);
-  const double L = 10 * kD, u = 0.05, m = kRho * M_PI * kD * kD * kD / 6;
+  const double L = 10 * kDiameter, u = 0.05, m = kDensity * M_PI * kDiameter * kDiameter * kDiameter / 6;
   s.cell.length = {L, L, L};
   for (int i = 0; i < 2; ++i) {
     s.particles.id[i] = i;
-    s.particles.radius[i] = kD / 2;
+    s.particles.radius[i] = kDiameter / 2;
     s.particles.mass[i] = m;
-    s.particles.position[i] = {L / 2 + (i ? 0.501 : -0.501) * kD, L / 2, L / 2};  // gap 0.002 d
+    s.particles.position[i] = {L / 2 + (i ? 0.501 : -0.501) * kDiameter, L / 2, L / 2};  // gap 0.002 d
     s.particles.velocity[i] = {i ? -u : u, 0, 0};
   }
   gs::EngineConfig c;
   c.material.damping_ratio = zeta;
   c.backend = backend;
-  c.skin = 0.2 * kD;
+  c.skin = 0.2 * kDiameter;
   for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 0.0};
   // stiffest contact of this collision: estimate from the maximum Hertz overlap for this energy
-  const double e_star = kE / (2 * (1 - kNu * kNu)), rstar = kD / 4, mstar = m / 2;
+  const double e_star = kYoung / (2 * (1 - kPoisson * kPoisson)), rstar = kDiameter / 4, mstar = m / 2;
   const double hmax = std::pow(15.0 * mstar * (2 * u) * (2 * u) / (16.0 * e_star * std::sqrt(rstar)), 0.4);
   const double omega = std::sqrt(2 * e_star * std::sqrt(rstar * hmax) / mstar);
   c.time_step = dt_factor / omega;
@@ -93,7 +97,7 @@ Collision collide(const std::string& backend, double zeta, double dt_factor) {
   return out;
 }
 
-class PerBackend : public ::testing::TestWithParam<std::string> {};
+GS_BACKEND_SUITE(PerBackend);
 
 TEST_P(PerBackend, ElasticCollisionConservesEnergy) {
   const auto c = collide(GetParam(), 0.0, 0.01);
@@ -112,7 +116,5 @@ TEST_P(PerBackend, RestitutionDecreasesWithDamping) {
   }
   EXPECT_LT(last, 0.2);  // near-critical damping leaves little rebound
 }
-
-INSTANTIATE_TEST_SUITE_P(Backends, PerBackend, ::testing::ValuesIn(gs::available_backends()));
 
 }  // namespace

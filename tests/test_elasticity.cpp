@@ -12,14 +12,17 @@
 namespace {
 
 using gs::analysis::StiffnessOptions;
-constexpr double kE = 70e9, kNu = 0.3, kA = 1e-3, kRho = 2500;
-const double kEStar = kE / (2 * (1 - kNu * kNu));
-const double kGStar = kE / (2 * (1 + kNu)) / (2 * (2 - kNu));
+using gs::testing::kDensity;
+using gs::testing::kDiameter;
+using gs::testing::kPoisson;
+using gs::testing::kYoung;
+const double kEStar = kYoung / (2 * (1 - kPoisson * kPoisson));
+const double kGStar = kYoung / (2 * (1 + kPoisson)) / (2 * (2 - kPoisson));
 
 StiffnessOptions options(bool tangential, bool prestress) {
   StiffnessOptions o;
-  o.material.young_modulus = kE;
-  o.material.poisson_ratio = kNu;
+  o.material.young_modulus = kYoung;
+  o.material.poisson_ratio = kPoisson;
   o.tangential = tangential;
   o.prestress = prestress;
   return o;
@@ -28,10 +31,10 @@ StiffnessOptions options(bool tangential, bool prestress) {
 // Simple cubic, spacing d < a: every particle is an inversion centre, so the affine field is the solution.
 // C11 = K_N / d, C12 = 0, C44 = K_T / (2d) - F_N / (2 d^2) (the last term with prestress only).
 TEST(Elasticity, SimpleCubicCrystalIsExact) {
-  const double d = kA * (1 - 1e-4);
-  const auto snap = gs::testing::lattice_snapshot(gs::testing::Lattice::SimpleCubic, 4, d, kA, kRho, kE, kNu);
+  const double d = kDiameter * (1 - 1e-4);
+  const auto snap = gs::testing::lattice_snapshot(gs::testing::Lattice::SimpleCubic, 4, d, kDiameter, kDensity, kYoung, kPoisson);
   ASSERT_EQ(snap.contacts.size(), 3u * 64u);
-  const double h = kA - d, rs = kA / 4;
+  const double h = kDiameter - d, rs = kDiameter / 4;
   const double kn = 2 * kEStar * std::sqrt(rs * h), kt = 8 * kGStar * std::sqrt(rs * h);
   const double fn = 4.0 / 3.0 * kEStar * std::sqrt(rs) * std::pow(h, 1.5);
   for (bool prestress : {false, true}) {
@@ -57,10 +60,10 @@ TEST(Elasticity, SimpleCubicCrystalIsExact) {
 // FCC with central nearest-neighbour springs k: C11 = 2k/A, C12 = C44 = k/A (A the cubic lattice constant),
 // the Cauchy relation; sound speeds from B and G.
 TEST(Elasticity, FaceCentredCubicCrystalIsExact) {
-  const double d = kA * (1 - 1e-4);
-  const auto snap = gs::testing::lattice_snapshot(gs::testing::Lattice::FaceCentredCubic, 3, d, kA, kRho, kE, kNu);
+  const double d = kDiameter * (1 - 1e-4);
+  const auto snap = gs::testing::lattice_snapshot(gs::testing::Lattice::FaceCentredCubic, 3, d, kDiameter, kDensity, kYoung, kPoisson);
   ASSERT_EQ(snap.contacts.size(), 6u * 108u);
-  const double h = kA - d, kn = 2 * kEStar * std::sqrt(kA / 4 * h), A = d * std::sqrt(2.0);
+  const double h = kDiameter - d, kn = 2 * kEStar * std::sqrt(kDiameter / 4 * h), A = d * std::sqrt(2.0);
   const auto m = gs::analysis::elastic_moduli(snap, options(false, false));
   for (int a = 0; a < 3; ++a) {
     EXPECT_NEAR(m.stiffness[a][a], 2 * kn / A, 1e-9 * kn / A);
@@ -70,7 +73,7 @@ TEST(Elasticity, FaceCentredCubicCrystalIsExact) {
   const double B = 4 * kn / (3 * A), G = (6 - 3 + 9) * kn / (15 * A);
   EXPECT_NEAR(m.bulk_modulus, B, 1e-9 * B);
   EXPECT_NEAR(m.shear_modulus, G, 1e-9 * G);
-  const double rho = 4 * kRho * M_PI * kA * kA * kA / 6 / (A * A * A);
+  const double rho = 4 * kDensity * M_PI * kDiameter * kDiameter * kDiameter / 6 / (A * A * A);
   EXPECT_NEAR(m.density, rho, 1e-12 * rho);
   EXPECT_NEAR(m.v_p, std::sqrt((B + 4 * G / 3) / rho), 1e-9 * m.v_p);
   EXPECT_NEAR(m.v_s, std::sqrt(G / rho), 1e-9 * m.v_s);
@@ -83,7 +86,7 @@ TEST(Elasticity, FaceCentredCubicCrystalIsExact) {
   EXPECT_EQ(l.mechanisms, 0);
   for (int a = 0; a < 6; ++a)
     for (int b = 0; b < 6; ++b) EXPECT_NEAR(l.stiffness[a][b], m.stiffness[a][b], 1e-9 * kn / A);
-  const auto sc = gs::testing::lattice_snapshot(gs::testing::Lattice::SimpleCubic, 4, d, kA, kRho, kE, kNu);
+  const auto sc = gs::testing::lattice_snapshot(gs::testing::Lattice::SimpleCubic, 4, d, kDiameter, kDensity, kYoung, kPoisson);
   EXPECT_GT(gs::analysis::elastic_moduli(sc, o).mechanisms, 0);
 }
 
@@ -127,8 +130,8 @@ TEST(Elasticity, MatrixAgreesWithDynamicProbing) {
   const auto& snap = gs::testing::small_a_state();
   const auto m = gs::analysis::elastic_moduli(snap, options(false, true));
   gs::MaterialParams mat;
-  mat.young_modulus = kE;
-  mat.poisson_ratio = kNu;
+  mat.young_modulus = kYoung;
+  mat.poisson_ratio = kPoisson;
   gs::ProbeOptions po;
   po.axes = {2};
   const auto d = gs::probe_moduli(snap, mat, po);

@@ -7,7 +7,6 @@
 #include <cmath>
 
 #include "grainstate/analysis/measurements.hpp"
-#include "grainstate/initial.hpp"
 #include "grainstate/kernels/engine.hpp"
 #include "grainstate/run.hpp"
 #include "grainstate/scene.hpp"
@@ -15,37 +14,17 @@
 
 namespace {
 
-// A dense, overlapping configuration: a gas whose coordinates (and cell) are shrunk affinely.
-gs::State squeezed_gas(int n, double factor, std::uint64_t seed) {
-  gs::SampleParams sp;
-  sp.particles = n;
-  sp.solid_fraction = 0.3;
-  sp.seed = seed;
-  sp.velocity = 0.01;
-  sp.polydispersity = 0.1;
-  gs::State s = gs::make_granular_gas(sp);
-  for (auto& x : s.particles.position)
-    for (double& v : x) v *= factor;
-  for (double& L : s.cell.length) L *= factor;
-  return s;
-}
+using gs::testing::kDensity;
+using gs::testing::kPoisson;
+using gs::testing::kYoung;
+using gs::testing::squeezed_gas;
+using gs::testing::squeezed_gas_config;
 
-gs::EngineConfig config(const std::string& backend, double dt) {
-  gs::EngineConfig c;
-  c.backend = backend;
-  c.skin = 1e-4;
-  c.time_step = dt;
-  c.material.damping_ratio = 0.3;
-  for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::Stress, 1e5};
-  c.cell.mass = 1e-4;
-  c.cell.max_strain_rate = 50;
-  return c;
-}
 
 // Hertz + viscous force of every pair, by brute force on the host, from positions and velocities only.
 std::array<double, 6> host_virial_stress(const gs::State& s, double zeta, std::array<double, 3> rate) {
   const auto& p = s.particles;
-  const double e_star = 70e9 / (2 * (1 - 0.09));
+  const double e_star = kYoung / (2 * (1 - kPoisson * kPoisson));
   std::array<double, 6> sig{};
   const auto L = s.cell.length;
   for (std::size_t i = 0; i < p.size(); ++i)
@@ -79,13 +58,13 @@ std::array<double, 6> host_virial_stress(const gs::State& s, double zeta, std::a
   return sig;
 }
 
-class EngineBackend : public ::testing::TestWithParam<std::string> {};
+GS_BACKEND_SUITE(EngineBackend);
 
 TEST_P(EngineBackend, StressEqualsTheHostVirial) {
-  auto s = squeezed_gas(300, 0.8, 11);  // Phi = 0.3 / 0.8^3 = 0.59: many overlaps
+  auto s = squeezed_gas(300, 11, 0.8, 0.1);  // Phi = 0.3 / 0.8^3 = 0.59: many overlaps
   // Undamped: the engine evaluates viscous forces with half-step velocities, which a state (full-step
   // velocities) cannot reproduce; the kinetic part and a deforming cell remain.
-  auto c = config(GetParam(), 2e-8);
+  auto c = squeezed_gas_config(GetParam(), 2e-8);
   c.material.damping_ratio = 0.0;
   auto e = gs::make_engine(s, c);
   e->advance(50);
@@ -105,9 +84,9 @@ TEST_P(EngineBackend, StressEqualsTheHostVirial) {
 }
 
 TEST_P(EngineBackend, MatchesSerialToRoundOff) {
-  auto s = squeezed_gas(400, 0.8, 5);
-  auto reference = gs::make_engine(s, config("serial", 2e-8));
-  auto other = gs::make_engine(s, config(GetParam(), 2e-8));
+  auto s = squeezed_gas(400, 5, 0.8, 0.1);
+  auto reference = gs::make_engine(s, squeezed_gas_config("serial", 2e-8));
+  auto other = gs::make_engine(s, squeezed_gas_config(GetParam(), 2e-8));
   reference->advance(400);
   other->advance(400);
   const auto a = reference->state(), b = other->state();
@@ -129,9 +108,9 @@ TEST_P(EngineBackend, MatchesSerialToRoundOff) {
 }
 
 TEST_P(EngineBackend, SameBackendSameThreadsIsBitwiseReproducible) {
-  auto s = squeezed_gas(300, 0.8, 9);
-  auto a = gs::make_engine(s, config(GetParam(), 2e-8));
-  auto b = gs::make_engine(s, config(GetParam(), 2e-8));
+  auto s = squeezed_gas(300, 9, 0.8, 0.1);
+  auto a = gs::make_engine(s, squeezed_gas_config(GetParam(), 2e-8));
+  auto b = gs::make_engine(s, squeezed_gas_config(GetParam(), 2e-8));
   a->advance(300);
   b->advance(300);
   const auto sa = a->state(), sb = b->state();
@@ -166,8 +145,6 @@ max_steps = 200000
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, EngineBackend, ::testing::ValuesIn(gs::available_backends()));
-
 }  // namespace
 
 namespace {
@@ -186,8 +163,8 @@ TEST_P(EngineBackend, ThreeLaunchesAndNoCopiesPerStep) {
   namespace kt = Kokkos::Tools::Experimental;
   for (double mu : {0.0, 0.3}) {
     const auto snap = gs::testing::lattice_snapshot(gs::testing::Lattice::FaceCentredCubic, 4, 0.999e-3, 1e-3,
-                                                    2500, 70e9, 0.3);
-    auto c = config(GetParam(), 2e-8);
+                                                    kDensity, kYoung, kPoisson);
+    auto c = squeezed_gas_config(GetParam(), 2e-8);
     c.material.friction = mu;
     for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 0.0};
     auto e = gs::make_engine(snap.state, c);

@@ -10,26 +10,31 @@
 #include "grainstate/initial.hpp"
 #include "grainstate/kernels/contact_law.hpp"
 #include "grainstate/kernels/engine.hpp"
+#include "testing_samples.hpp"
 
 namespace {
 
-constexpr double kE = 70e9, kNu = 0.3, kD = 1e-3, kRho = 2500;
+using gs::testing::kDensity;
+using gs::testing::kDiameter;
+using gs::testing::kPoisson;
+using gs::testing::kYoung;
+using gs::testing::squeezed_gas;
 
 gs::MindlinTangential mindlin(double mu, bool eb = true) {
-  const double g = kE / (2 * (1 + kNu));
-  return {g / (2 * (2 - kNu)), mu, eb};
+  const double g = kYoung / (2 * (1 + kPoisson));
+  return {g / (2 * (2 - kPoisson)), mu, eb};
 }
-const double kEStar = kE / (2 * (1 - kNu * kNu));
-gs::PairGeometry geom(double h) { return {h, std::sqrt(kD / 4 * h), 1e-6, 0.0}; }
+const double kEStar = kYoung / (2 * (1 - kPoisson * kPoisson));
+gs::PairGeometry geom(double h) { return {h, std::sqrt(kDiameter / 4 * h), 1e-6, 0.0}; }
 double hertz(double h) { return gs::HertzNormal{kEStar}.force(geom(h)); }
 
 TEST(Mindlin, StiffnessRatioMatchesTheFormula) {
   const auto t = mindlin(0.3);
   for (double h : {1e-8, 1e-6}) {
     const double kn = gs::HertzNormal{kEStar}.stiffness(geom(h));
-    EXPECT_NEAR(t.stiffness(geom(h)) / kn, 2 * (1 - kNu) / (2 - kNu), 1e-12);
+    EXPECT_NEAR(t.stiffness(geom(h)) / kn, 2 * (1 - kPoisson) / (2 - kPoisson), 1e-12);
   }
-  EXPECT_NEAR(2 * (1 - kNu) / (2 - kNu), 0.8235, 1e-4);  // physics.md
+  EXPECT_NEAR(2 * (1 - kPoisson) / (2 - kPoisson), 0.8235, 1e-4);  // physics.md
 }
 
 TEST(Mindlin, SticksBelowCoulombAndSlidesAtIt) {
@@ -100,51 +105,31 @@ TEST(Mindlin, ElataBerrymanClosedCycleCreatesNoEnergy) {
 
 // ---- through the engine --------------------------------------------------------------------
 gs::EngineConfig cfg(const std::string& backend, double mu, gs::ContactModel model) {
-  gs::EngineConfig c;
-  c.backend = backend;
-  c.skin = 1e-4;
-  c.time_step = 2e-8;
-  c.material.damping_ratio = 0.3;
+  gs::EngineConfig c = gs::testing::squeezed_gas_config(backend);
   c.material.friction = mu;
   c.model = model;
-  for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::Stress, 1e5};
-  c.cell.mass = 1e-4;
-  c.cell.max_strain_rate = 50;
   return c;
 }
 
-gs::State squeezed(int n, std::uint64_t seed) {
-  gs::SampleParams sp;
-  sp.particles = n;
-  sp.solid_fraction = 0.3;
-  sp.seed = seed;
-  sp.velocity = 0.01;
-  gs::State s = gs::make_granular_gas(sp);
-  for (auto& x : s.particles.position)
-    for (double& v : x) v *= 0.8;
-  for (double& L : s.cell.length) L *= 0.8;
-  return s;
-}
-
-class FrictionBackend : public ::testing::TestWithParam<std::string> {};
+GS_BACKEND_SUITE(FrictionBackend);
 
 TEST_P(FrictionBackend, RollingWithoutSlidingLoadsNoTangentialForce) {
   gs::State s;
   s.particles.resize(2);
-  const double L = 10 * kD, m = kRho * M_PI * kD * kD * kD / 6, V = 0.01;
+  const double L = 10 * kDiameter, m = kDensity * M_PI * kDiameter * kDiameter * kDiameter / 6, V = 0.01;
   s.cell.length = {L, L, L};
   s.particles.angular_velocity.assign(2, {0, 0, 0});
   for (int i = 0; i < 2; ++i) {
     s.particles.id[i] = i;
-    s.particles.radius[i] = kD / 2;
+    s.particles.radius[i] = kDiameter / 2;
     s.particles.mass[i] = m;
-    s.particles.position[i] = {L / 2 + i * (kD - 1e-7), L / 2, L / 2};
+    s.particles.position[i] = {L / 2 + i * (kDiameter - 1e-7), L / 2, L / 2};
     s.particles.velocity[i] = {0, 0, 0};
   }
   auto run = [&](bool rolling) {
     auto st = s;
     st.particles.velocity[1] = {0, V, 0};
-    if (rolling) st.particles.angular_velocity[1] = {0, 0, V / (kD / 2)};
+    if (rolling) st.particles.angular_velocity[1] = {0, 0, V / (kDiameter / 2)};
     auto c = cfg(GetParam(), 0.5, gs::ContactModel::Frictional);
     c.material.damping_ratio = 0;
     for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 0.0};
@@ -163,7 +148,7 @@ TEST_P(FrictionBackend, RollingWithoutSlidingLoadsNoTangentialForce) {
 }
 
 TEST_P(FrictionBackend, ZeroFrictionReproducesTheFrictionlessEngine) {
-  const auto s = squeezed(300, 21);
+  const auto s = squeezed_gas(300, 21);
   auto a = gs::make_engine(s, cfg(GetParam(), 0.0, gs::ContactModel::Frictionless));
   auto b = gs::make_engine(s, cfg(GetParam(), 0.0, gs::ContactModel::Frictional));
   EXPECT_FALSE(a->frictional());
@@ -182,7 +167,7 @@ TEST_P(FrictionBackend, ZeroFrictionReproducesTheFrictionlessEngine) {
 }
 
 TEST_P(FrictionBackend, HistorySurvivesAForcedRebuild) {
-  const auto s = squeezed(300, 22);
+  const auto s = squeezed_gas(300, 22);
   auto a = gs::make_engine(s, cfg(GetParam(), 0.3, gs::ContactModel::Auto));
   auto b = gs::make_engine(s, cfg(GetParam(), 0.3, gs::ContactModel::Auto));
   a->advance(200);
@@ -210,7 +195,7 @@ TEST_P(FrictionBackend, HistorySurvivesAForcedRebuild) {
 }
 
 TEST_P(FrictionBackend, StressIncludesTangentialForces) {
-  const auto s = squeezed(300, 23);
+  const auto s = squeezed_gas(300, 23);
   auto c = cfg(GetParam(), 0.3, gs::ContactModel::Auto);
   c.material.damping_ratio = 0.0;
   auto e = gs::make_engine(s, c);
@@ -226,19 +211,17 @@ TEST_P(FrictionBackend, StressIncludesTangentialForces) {
   for (int k = 0; k < 6; ++k) EXPECT_NEAR(r[k], t[ab[k][0]][ab[k][1]], 1e-9 * scale) << "component " << k;
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, FrictionBackend, ::testing::ValuesIn(gs::available_backends()));
-
 }  // namespace
 
 namespace {
 
 // Restart identity at the engine level: continuing from a checkpoint gives the uninterrupted trajectory
 // bit for bit, frictionless and frictional, across neighbour rebuilds that happen after the restart.
-class RestartBackend : public ::testing::TestWithParam<std::string> {};
+GS_BACKEND_SUITE(RestartBackend);
 
 TEST_P(RestartBackend, CheckpointContinuesBitForBit) {
   for (double mu : {0.0, 0.3}) {
-    const auto s = squeezed(300, 31);
+    const auto s = squeezed_gas(300, 31);
     auto c = cfg(GetParam(), mu, gs::ContactModel::Auto);
     auto a = gs::make_engine(s, c);
     a->advance(250);
@@ -248,7 +231,7 @@ TEST_P(RestartBackend, CheckpointContinuesBitForBit) {
     EXPECT_EQ(b->report().step, 250);
     b->advance(400);
     const auto sa = a->state(), sb = b->state();
-    EXPECT_GT(a->report().rebuilds, ck.builds) << "the test should cross a rebuild";
+    EXPECT_GT(a->report().rebuilds, ck.neighbors.builds) << "the test should cross a rebuild";
     for (std::size_t i = 0; i < sa.particles.size(); ++i)
       for (int k = 0; k < 3; ++k) {
         ASSERT_EQ(sa.particles.position[i][k], sb.particles.position[i][k]) << "mu " << mu << " particle " << i;
@@ -260,20 +243,18 @@ TEST_P(RestartBackend, CheckpointContinuesBitForBit) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, RestartBackend, ::testing::ValuesIn(gs::available_backends()));
-
 }  // namespace
 
 namespace {
 
 // A state file's contacts carry the tangential history: an engine seeded from a snapshot starts with the same
 // tangential forces, and so the same stress, as the engine that wrote it (an unseeded one starts with none).
-class SeedBackend : public ::testing::TestWithParam<std::string> {};
+GS_BACKEND_SUITE(SeedBackend);
 
 TEST_P(SeedBackend, SnapshotContactsSeedTheTangentialHistory) {
  for (int sort : {0, 1}) {  // a sorting engine must not reorder before the history is seeded in the state's indices
   SCOPED_TRACE("sort_interval " + std::to_string(sort));
-  const auto s = squeezed(300, 37);
+  const auto s = squeezed_gas(300, 37);
   auto c = cfg(GetParam(), 0.3, gs::ContactModel::Auto);
   c.material.damping_ratio = 0.0;  // normal forces (and so the Coulomb caps) independent of velocities
   c.sort_interval = sort;
@@ -309,8 +290,6 @@ TEST_P(SeedBackend, SnapshotContactsSeedTheTangentialHistory) {
  }
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, SeedBackend, ::testing::ValuesIn(gs::available_backends()));
-
 }  // namespace
 
 namespace {
@@ -319,7 +298,7 @@ namespace {
 // tangential elastic energy, viscous and sliding dissipation, and the tangential energy lost as K_T follows
 // the overlap (Elata-Berryman) add up to a constant. The dissipation sums are first-order quadratures, so
 // the residual halves with the time step; the stiffness term is far larger than the residual (it is needed).
-class LedgerBackend : public ::testing::TestWithParam<std::string> {};
+GS_BACKEND_SUITE(LedgerBackend);
 
 double ledger(const gs::StepReport& r) {
   return r.kinetic_energy + r.rotational_energy + r.elastic_energy + r.tangential_energy + r.dissipated_energy +
@@ -327,7 +306,7 @@ double ledger(const gs::StepReport& r) {
 }
 
 TEST_P(LedgerBackend, FrictionalEnergyBalanceCloses) {
-  auto s = squeezed(300, 41);
+  auto s = squeezed_gas(300, 41);
   for (auto& v : s.particles.velocity)
     for (double& x : v) x *= 30;  // 0.3 m/s: many collisions, sliding and rolling
   double drift_at[2] = {0, 0};
@@ -352,8 +331,6 @@ TEST_P(LedgerBackend, FrictionalEnergyBalanceCloses) {
   EXPECT_LT(drift_at[1], 0.6 * drift_at[0]) << "the residual is a discretisation error: it shrinks with dt";
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, LedgerBackend, ::testing::ValuesIn(gs::available_backends()));
-
 }  // namespace
 
 namespace {
@@ -361,11 +338,11 @@ namespace {
 // Spatial sorting at every list build reorders the particles (ids follow them) and carries the tangential
 // history with them, flipping its sign where a pair's owner changes: the trajectory is the unsorted one up
 // to round-off (the summation order changes), frictionless and frictional.
-class SortBackend : public ::testing::TestWithParam<std::string> {};
+GS_BACKEND_SUITE(SortBackend);
 
 TEST_P(SortBackend, SortingKeepsTheTrajectory) {
   for (double mu : {0.0, 0.3}) {
-    const auto s = squeezed(300, 43);
+    const auto s = squeezed_gas(300, 43);
     auto c = cfg(GetParam(), mu, gs::ContactModel::Auto);
     auto plain = gs::make_engine(s, c);
     c.sort_interval = 1;
@@ -395,17 +372,15 @@ TEST_P(SortBackend, SortingKeepsTheTrajectory) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, SortBackend, ::testing::ValuesIn(gs::available_backends()));
-
 }  // namespace
 
 namespace {
 
 // Every particle sums its contact forces in one fixed order: from slot rows by a gather (no atomics), or, in
-// the one-thread frictional engine, added in the pair loop in that same order (contact_forces.hpp,
+// the one-thread frictional engine, added in the pair loop in that same order (force_sinks.hpp,
 // ParticleSums). So at a prescribed strain rate — where no reduced quantity feeds back into the motion — the
 // trajectory is the same bit for bit on every backend and at any thread count, frictional and frictionless.
-class InvarianceBackend : public ::testing::TestWithParam<std::string> {};
+GS_BACKEND_SUITE(InvarianceBackend);
 
 TEST_P(InvarianceBackend, TrajectoryIsBitwiseTheSerialOne) {
   // strain rate: the cell is prescribed; stress: the cell follows the reduced stress, so the reductions too
@@ -413,7 +388,7 @@ TEST_P(InvarianceBackend, TrajectoryIsBitwiseTheSerialOne) {
   for (const auto mode : {gs::AxisControl::Mode::StrainRate, gs::AxisControl::Mode::Stress})
     for (double mu : {0.0, 0.3}) {
       const bool stress = mode == gs::AxisControl::Mode::Stress;
-      const auto s = squeezed(300, 17);
+      const auto s = squeezed_gas(300, 17);
       auto c = cfg("serial", mu, gs::ContactModel::Auto);
       if (!stress)
         for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 20.0};  // compression
@@ -438,8 +413,6 @@ TEST_P(InvarianceBackend, TrajectoryIsBitwiseTheSerialOne) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, InvarianceBackend, ::testing::ValuesIn(gs::available_backends()));
-
 // The one-thread scatter keeps no slot rows (six doubles per slot) and no incoming-slot index (one int per
 // slot and per particle): the serial frictional engine holds that much less than a gathering one.
 TEST(ForceSum, SerialFrictionalEngineHoldsNoSlotRows) {
@@ -447,7 +420,7 @@ TEST(ForceSum, SerialFrictionalEngineHoldsNoSlotRows) {
   if (std::find(backends.begin(), backends.end(), "openmp") == backends.end() ||
       std::find(backends.begin(), backends.end(), "serial") == backends.end())
     GTEST_SKIP() << "needs the serial and openmp backends";
-  const auto s = squeezed(300, 23);
+  const auto s = squeezed_gas(300, 23);
   auto serial = gs::make_engine(s, cfg("serial", 0.3, gs::ContactModel::Auto));
   auto openmp = gs::make_engine(s, cfg("openmp", 0.3, gs::ContactModel::Auto));
   serial->advance(20);
@@ -465,11 +438,11 @@ namespace {
 // which runs one slot at a time (it also gathers the diagnostics). Both are the same law, so advancing
 // 1 step at a time (scalar only) and 200 at once (lanes) give the same trajectory to round-off (the
 // compiler may fuse multiply-adds differently in the two).
-class LanesBackend : public ::testing::TestWithParam<std::string> {};
+GS_BACKEND_SUITE(LanesBackend);
 
 TEST_P(LanesBackend, LanesAgreeWithOneSlotAtATime) {
   for (double mu : {0.0, 0.3}) {
-    const auto s = squeezed(300, 23);
+    const auto s = squeezed_gas(300, 23);
     auto c = cfg(GetParam(), mu, gs::ContactModel::Auto);
     for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 20.0};
     auto scalar = gs::make_engine(s, c);
@@ -497,8 +470,6 @@ TEST_P(LanesBackend, LanesAgreeWithOneSlotAtATime) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, LanesBackend, ::testing::ValuesIn(gs::available_backends()));
-
 }  // namespace
 
 namespace {
@@ -506,11 +477,11 @@ namespace {
 // sample.replicate: the tiled sample is the same material state — the same stress tensor (contact forces
 // with their tangential history, counted on the replica's contacts), 8 times the contacts — and it evolves
 // alike (the stress after 50 more steps agrees too).
-class ReplicateBackend : public ::testing::TestWithParam<std::string> {};
+GS_BACKEND_SUITE(ReplicateBackend);
 
 TEST_P(ReplicateBackend, TiledFrictionalStateHasTheSameStress) {
   auto c = cfg(GetParam(), 0.3, gs::ContactModel::Frictional);
-  auto e = gs::make_engine(squeezed(200, 31), c);
+  auto e = gs::make_engine(squeezed_gas(200, 31), c);
   e->advance(400);
   const gs::Snapshot s = e->snapshot();
   ASSERT_GT(s.contacts.size(), 200u);
@@ -536,8 +507,6 @@ TEST_P(ReplicateBackend, TiledFrictionalStateHasTheSameStress) {
   std::printf("[ info ] %zu beads, %zu contacts -> %zu beads: P %.6g vs %.6g Pa\n", s.state.particles.size(),
               s.contacts.size(), tiled.state.particles.size(), one->report().pressure(), eight->report().pressure());
 }
-
-INSTANTIATE_TEST_SUITE_P(Backends, ReplicateBackend, ::testing::ValuesIn(gs::available_backends()));
 
 }  // namespace
 

@@ -50,19 +50,19 @@ TEST(Lammps, ForcesAgreeOnTheFirstStep) {
   sp.solid_fraction = 0.33;
   sp.polydispersity = 0.2;
   sp.seed = 11;
-  gs::State s = gs::make_granular_gas(sp);
-  for (auto& x : s.particles.position)
-    for (double& v : x) v *= 0.86;
-  for (double& L : s.cell.length) L *= 0.86;
+  gs::State s = gs::testing::squeezed_gas(sp, 0.86);
   for (auto& v : s.particles.velocity) v = {0, 0, 0};
   gs::Snapshot snap;
   snap.state = s;
   gs::write_lammps_data((dir / "config.data").string(), snap);
 
-  const double E = 7e10, nu = 0.3, mu = 0.3;
+  const double E = gs::testing::kYoung, nu = gs::testing::kPoisson, mu = 0.3;
+  std::ostringstream material;
+  material.precision(17);
+  material << " -var E " << E << " -var nu " << nu << " -var mu " << mu;
   const std::string cmd = std::string(GRAINSTATE_LMP) + " -in " + GRAINSTATE_SOURCE_DIR + "/bench/lammps/in.forces" +
                           " -var data " + (dir / "config.data").string() + " -var dump " + (dir / "forces.dump").string() +
-                          " -var E 7e10 -var nu 0.3 -var mu 0.3 -log none -screen none";
+                          material.str() + " -log none -screen none";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   const auto lmp = read_dump_forces(dir / "forces.dump", s.particles.size());
   ASSERT_EQ(lmp.size(), s.particles.size()) << "unreadable dump " << (dir / "forces.dump");

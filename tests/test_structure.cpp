@@ -12,14 +12,17 @@
 
 namespace {
 
-constexpr double kE = 70e9, kNu = 0.3, kA = 1e-3, kRho = 2500;
+using gs::testing::kDensity;
+using gs::testing::kDiameter;
+using gs::testing::kPoisson;
+using gs::testing::kYoung;
 
 gs::Snapshot stretched_cubic(double sx, double sy) {
-  auto s = gs::testing::lattice_snapshot(gs::testing::Lattice::SimpleCubic, 4, kA * (1 - 1e-4), kA, kRho, kE, kNu);
+  auto s = gs::testing::lattice_snapshot(gs::testing::Lattice::SimpleCubic, 4, kDiameter * (1 - 1e-4), kDiameter, kDensity, kYoung, kPoisson);
   for (auto& x : s.state.particles.position) x[0] *= sx, x[1] *= sy;
   s.state.cell.length[0] *= sx;
   s.state.cell.length[1] *= sy;
-  s.contacts = gs::testing::brute_force_contacts(s.state, kE, kNu);
+  s.contacts = gs::testing::brute_force_contacts(s.state, kYoung, kPoisson);
   return s;
 }
 
@@ -64,13 +67,13 @@ TEST(Fabric, IsotropicPackingHasNoAnisotropy) {
 
 TEST(BondOrder, CrystalsHaveTheirKnownQ6) {
   const auto fcc =
-      gs::testing::lattice_snapshot(gs::testing::Lattice::FaceCentredCubic, 3, kA * (1 - 1e-4), kA, kRho, kE, kNu);
+      gs::testing::lattice_snapshot(gs::testing::Lattice::FaceCentredCubic, 3, kDiameter * (1 - 1e-4), kDiameter, kDensity, kYoung, kPoisson);
   const auto o = gs::analysis::bond_order(fcc.state);
   EXPECT_NEAR(o.global_q6, 0.57452, 1e-4);
   EXPECT_NEAR(o.mean_q6, 0.57452, 1e-4);
   EXPECT_NEAR(o.mean_neighbors, 12.0, 1e-12);
   EXPECT_EQ(o.crystalline_count, 108);
-  const auto sc = gs::testing::lattice_snapshot(gs::testing::Lattice::SimpleCubic, 4, kA, kA, kRho, kE, kNu);
+  const auto sc = gs::testing::lattice_snapshot(gs::testing::Lattice::SimpleCubic, 4, kDiameter, kDiameter, kDensity, kYoung, kPoisson);
   EXPECT_NEAR(gs::analysis::bond_order(sc.state).mean_q6, 0.35355, 1e-4);
 }
 

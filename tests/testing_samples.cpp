@@ -7,12 +7,47 @@
 #include <stdexcept>
 #include <unistd.h>
 
+#include "grainstate/initial.hpp"
 #include "grainstate/io.hpp"
 #include "grainstate/run.hpp"
 #include "grainstate/scene.hpp"
 #include "testing_paths.hpp"
 
 namespace gs::testing {
+
+State squeezed_gas(int n, std::uint64_t seed, double factor, double polydispersity) {
+  SampleParams sp;
+  sp.particles = n;
+  sp.diameter = kDiameter;
+  sp.density = kDensity;
+  sp.solid_fraction = 0.3;
+  sp.seed = seed;
+  sp.velocity = 0.01;
+  sp.polydispersity = polydispersity;
+  return squeezed_gas(sp, factor);
+}
+
+State squeezed_gas(const SampleParams& gas, double factor) {
+  State s = make_granular_gas(gas);
+  for (auto& x : s.particles.position)
+    for (double& v : x) v *= factor;
+  for (double& L : s.cell.length) L *= factor;
+  return s;
+}
+
+EngineConfig squeezed_gas_config(const std::string& backend, double dt) {
+  EngineConfig c;
+  c.backend = backend;
+  c.skin = 1e-4;  // 0.1 diameter
+  c.time_step = dt;
+  c.material.young_modulus = kYoung;
+  c.material.poisson_ratio = kPoisson;
+  c.material.damping_ratio = 0.3;
+  for (auto& a : c.cell.axis) a = {AxisControl::Mode::Stress, 1e5};
+  c.cell.mass = 1e-4;
+  c.cell.max_strain_rate = 50;
+  return c;
+}
 
 std::vector<Contact> brute_force_contacts(const State& s, double young, double poisson) {
   const auto& p = s.particles;

@@ -1,12 +1,41 @@
 #pragma once
-// Samples shared by the tests: hand-made crystals with their Hertz contacts, and one small equilibrated
-// procedure-A packing (made once per test process).
+// What the tests share: the beads' material, the backend-parameterised fixture, a squeezed granular gas,
+// hand-made crystals with their Hertz contacts, and one small equilibrated procedure-A packing (made once per
+// test process).
+#include <gtest/gtest.h>
+
+#include <cstdint>
 #include <filesystem>
 #include <string>
 
+#include "grainstate/kernels/engine.hpp"
 #include "grainstate/kernels/state.hpp"
 
+namespace gs {
+struct SampleParams;  // grainstate/scene.hpp
+}
+
 namespace gs::testing {
+
+// The tests' beads (glass-like): Young's modulus (Pa), Poisson ratio, diameter (m), density (kg/m^3).
+constexpr double kYoung = 70e9, kPoisson = 0.3, kDiameter = 1e-3, kDensity = 2500;
+
+// A test suite run once per backend of this Kokkos build: GetParam() is the backend's name. Each suite is
+// an alias of it, declared and instantiated by GS_BACKEND_SUITE(Name).
+class BackendTest : public ::testing::TestWithParam<std::string> {};
+#define GS_BACKEND_SUITE(Suite)             \
+  using Suite = ::gs::testing::BackendTest; \
+  INSTANTIATE_TEST_SUITE_P(Backends, Suite, ::testing::ValuesIn(::gs::available_backends()))
+
+// A dense, overlapping configuration: a granular gas of n beads (solid fraction 0.3, velocities of RMS
+// 0.01 m/s, the tests' beads) whose coordinates and cell are shrunk affinely by `factor` (0.8: Phi = 0.59).
+State squeezed_gas(int n, std::uint64_t seed, double factor = 0.8, double polydispersity = 0.0);
+// The same from the gas of any sample parameters.
+State squeezed_gas(const SampleParams& gas, double factor);
+
+// The engine configuration of the squeezed-gas tests on `backend`: time step dt, skin 0.1 diameter,
+// damping 0.3, frictionless, every axis stress-controlled at 100 kPa by a light, fast cell.
+EngineConfig squeezed_gas_config(const std::string& backend, double dt = 2e-8);
 
 enum class Lattice { SimpleCubic, FaceCentredCubic };
 

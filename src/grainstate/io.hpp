@@ -22,12 +22,33 @@ struct StateFileInfo {
   std::string stage;        // name of the last stage run
 };
 
+// State files (HDF5, format "grainstate-state", version 2). N particles, Nc contacts:
+//   /            attrs: format, version (int), time, step (int64), stage, scene_toml, parameters
+//   /cell        length[3], rate[3]
+//   /particles   id[N] (int64), position[N][3], velocity[N][3], force[N][3], radius[N], mass[N],
+//                angular_velocity[N][3] (frictional samples only)
+//   /contacts    pairs[Nc][2] (int32, particle indices), overlap[Nc], normal_force[Nc], branch[Nc][3],
+//                tangential_force[Nc][3], sliding[Nc] (int32, 1 at the Coulomb limit)
+// read_state reads versions 1 and 2 (the same state layout). A frictionless sample's file without
+// tangential_force and sliding reads with zero tangential forces; a frictional one (angular_velocity present)
+// must hold them.
 void write_state(const std::string& path, const Snapshot& s, const StateFileInfo& info);
 Snapshot read_state(const std::string& path, StateFileInfo* info = nullptr);
 
-// Checkpoints: the engine's complete state plus where the run loop stands. Layout: a state file (so
-// `analyze` and `sample.from` read it too) with groups /checkpoint/{engine,neighbors,history} and attributes
-// run_stage (index), run_stage_first_step, run_progress (JSON of the loop's output bookkeeping).
+// Checkpoints: the engine's complete state plus where the run loop stands. A state file of the run's
+// snapshot (so `analyze` and `sample.from` read it too) and, S being the number of list slots:
+//   /            attrs: run_stage (int, index into the scene's stages), run_stage_first_step (int64),
+//                run_progress (JSON of the loop's output bookkeeping)
+//   /checkpoint/engine     position[N][3], velocity[N][3] (as on the device: positions not wrapped),
+//                          angular_velocity[N][3] and torque[N][3] (frictional engines only), force[N][3],
+//                          cell_length[3], cell_rate[3], stress[6], contact_virial[6];
+//                          attrs: contact_range and the step report's counters and totals by their
+//                          StepReport names (step, time, dt, ..., contacts, rebuilds; int, int64 or double)
+//   /checkpoint/neighbors  offsets[N + 1], neighbors[S] (int32), reduced_at_build[N][3], length_at_build[3];
+//                          attrs: builds (int), cutoff, skin
+//   /checkpoint/history    force[S][3], overlap[S] (frictional engines only)
+// read_checkpoint reads version 2 only: version 1 kept the engine's scalars in one positional list; such a
+// file is refused with a message naming both versions (its state part still reads with read_state).
 struct RunPosition {
   int stage = 0;                     // index into the scene's stages
   std::int64_t stage_first_step = 0; // step at which that stage began

@@ -1,9 +1,9 @@
 #pragma once
 // The contact physics, written once: the material (one struct, the scene's and the engine's), the mixing
 // rules of two identical materials, and the Hertz-Mindlin force, stiffness and energy. Stateless functions
-// shared by the kernels (contact_law.hpp composes them), the stiffness-matrix analysis, the probe and the
-// time-step estimate. Kokkos-free; the formulas the pair loop calls are host+device under nvcc and are
-// templates on T (double, or a Pack of SIMD lanes).
+// shared by the kernels (contact_law.hpp composes them), the stiffness-matrix analysis, the probe, the
+// time-step estimate and the stress measurement. Kokkos-free; the formulas the pair loop calls are
+// host+device under nvcc and are templates on T (double, or a Pack of SIMD lanes).
 #include <cmath>
 
 #if defined(__CUDACC__) || defined(__HIPCC__)
@@ -51,6 +51,19 @@ GS_FORMULA T hertz_energy(const T& force, const T& h) {
 template <class T>
 GS_FORMULA T mindlin_stiffness(double g_star, const T& s) {
   return 8.0 * g_star * s;
+}
+
+// The contact's share of the stress virial: F (x) d symmetrised, Voigt order xx yy zz yz xz xy, added to
+// s[0] .. s[5] (F on j from i, d the branch from i to j; the contact stress is the sum over contacts over the
+// volume). F and d are anything indexed by [] (V3 of doubles or of lanes, std::array); S is their scalar.
+template <class S, class V>
+GS_FORMULA void add_virial(S* s, const V& f, const V& d) {
+  s[0] += f[0] * d[0];
+  s[1] += f[1] * d[1];
+  s[2] += f[2] * d[2];
+  s[3] += 0.5 * (f[1] * d[2] + f[2] * d[1]);
+  s[4] += 0.5 * (f[0] * d[2] + f[2] * d[0]);
+  s[5] += 0.5 * (f[0] * d[1] + f[1] * d[0]);
 }
 
 // Host only: the overlap at which a Hertz contact carries `force`, h = (3 F / (4 E* sqrt(R*)))^(2/3).

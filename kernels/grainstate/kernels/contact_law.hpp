@@ -48,14 +48,14 @@ struct ViscousDamping {
 };
 
 struct NoFriction {
-  static constexpr bool enabled = false;
+  static constexpr bool frictional = false;
 };
 
 // Simplified Cattaneo-Mindlin-Deresiewicz: K_T = 8 G* sqrt(R* h), incremental elastic update from the
 // tangential displacement increment, Coulomb cap mu F_N, and the Elata-Berryman rescaling of the stored
 // force by K_T(h) / K_T(h_prev) when the overlap decreases (no energy created in closed cycles).
 struct MindlinTangential {
-  static constexpr bool enabled = true;
+  static constexpr bool frictional = true;
   double g_star;  // G* = (sum (2 - nu)/G)^-1
   double mu;
   bool elata_berryman = true;  // off only to show, in a test, the energy a closed cycle creates without it
@@ -117,7 +117,11 @@ struct ContactLaw {
   Normal normal;
   Damping damping;
   Friction friction;
-  static constexpr bool has_friction = Friction::enabled;
+  // compiled with tangential forces, torques and rotations (Engine::frictional())
+  static constexpr bool frictional = Friction::frictional;
+  // relative margin below the Coulomb limit at which a stored tangential force counts as sliding: the pair
+  // loop caps |F_T| at mu F_N, which rounding may leave a few ulps under the limit recomputed afterwards
+  static constexpr double kSlidingTolerance = 1e-9;
 
   // Normal force magnitude: elastic + viscous, never attractive.
   template <class T>
@@ -132,8 +136,13 @@ struct ContactLaw {
   }
   // Coulomb limit mu F_N of the current normal force (0 without friction).
   KOKKOS_INLINE_FUNCTION double friction_limit(const PairGeometry& g) const {
-    if constexpr (has_friction) return friction.mu * normal_force(g).force;
+    if constexpr (frictional) return friction.mu * normal_force(g).force;
     return 0.0;
+  }
+  // Whether a contact whose stored tangential force has magnitude `ft` and whose Coulomb limit is `limit`
+  // (friction_limit) slides: never without friction or without a tangential force.
+  KOKKOS_INLINE_FUNCTION static bool slides(double ft, double limit) {
+    return frictional && ft >= limit * (1.0 - kSlidingTolerance) && ft > 0;
   }
 };
 

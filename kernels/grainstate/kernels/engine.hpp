@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "grainstate/kernels/contact_formulas.hpp"
-#include "grainstate/kernels/state.hpp"
+#include "grainstate/kernels/state.hpp"  // State, Snapshot, StepReport, EngineCheckpoint
 
 namespace gs {
 
@@ -41,37 +41,6 @@ struct EngineConfig {
   double time_step = 0.0;  // s
   int sort_interval = 0;   // reorder particles by bin every this many list builds (0: never; never the first)
   std::string backend = "default";  // serial | openmp | cuda | default
-};
-
-struct StepReport {
-  std::int64_t step = 0;
-  double time = 0, dt = 0;
-  std::array<double, 6> stress{};  // total stress, Voigt order xx yy zz yz xz xy (Pa, compression > 0)
-  double kinetic_energy = 0;       // J, fluctuating motion
-  double loaded_kinetic_energy = 0;  // J, of the particles that touch at least one other (free rattlers excluded)
-  double rotational_energy = 0;    // J (frictional engines)
-  double friction_work = 0;        // J, cumulative sliding dissipation (frictional engines)
-  double tangential_energy = 0;    // J, stored in the tangential springs, sum |F_T|^2 / (2 K_T)
-  double stiffness_loss = 0;       // J, cumulative: tangential spring energy lost as K_T(h) changes (see
-                                   // MindlinTangential); KE + rotational + elastic + tangential + dissipated +
-                                   // friction_work + stiffness_loss is conserved at fixed cell
-  int sliding_contacts = 0;        // contacts at the Coulomb limit
-  std::int64_t collisions = 0;     // contacts begun since the engine started (frictional engines)
-  double mean_mobilised_friction = 0;  // <|F_T| / (mu F_N)> over contacts
-  double elastic_energy = 0;       // J, stored in contacts
-  double dissipated_energy = 0;    // J, cumulative viscous dissipation since the engine started
-  double max_force = 0;            // N, largest net force on a particle
-  double max_torque = 0;           // N m, largest net torque (frictional engines)
-  double max_overlap_ratio = 0;    // largest h / (2 min(Ri, Rj))
-  double max_contact_frequency = 0;  // 1/s, largest sqrt(K_N / m*) over contacts
-  double affine_modulus = 0;       // Pa, sum K_N d^2 / (5 V): Voigt estimate of C11 (cell damping)
-  int contacts = 0;
-  int rebuilds = 0;
-  std::array<double, 3> length{};
-  std::array<double, 3> rate{};
-  bool finite = true;
-  double volume() const { return length[0] * length[1] * length[2]; }
-  double pressure() const { return (stress[0] + stress[1] + stress[2]) / 3.0; }
 };
 
 class Engine {

@@ -20,10 +20,10 @@ KOKKOS_INLINE_FUNCTION Vec3 spin_half_kick(const Vectors& omega, const typename 
   return w;
 }
 
-// First half kick (and, Spin, the angular one), drift, affine remap; reduces the largest displacement since
+// First half kick (and, Frictional, the angular one), drift, affine remap; reduces the largest displacement since
 // the last list build.
 // Padded: the rows of x and v (ParticleViews::Padded; columns 0-2 are written), Vectors: those of f, omega.
-template <class Padded, class Vectors, class Scalars, bool Spin>
+template <class Padded, class Vectors, class Scalars, bool Frictional>
 struct KickDrift {
   Padded x, v;
   typename Vectors::const_type f;
@@ -32,12 +32,12 @@ struct KickDrift {
   Vec3 scale;                            // L_new / L_old
   Vec3 L;                                // L_new
   double dt;
-  Vectors omega;                         // Spin only
+  Vectors omega;                         // Frictional only
   typename Vectors::const_type torque;
   Scalars radius;
 
   KOKKOS_INLINE_FUNCTION void operator()(int i, double& max_d2) const {
-    if constexpr (Spin) {
+    if constexpr (Frictional) {
       double inertia;
       spin_half_kick(omega, torque, mass, radius, i, dt, inertia);
     }
@@ -56,20 +56,20 @@ enum KickSum { kKxx, kKyy, kKzz, kKyz, kKxz, kKxy, kLoadedKinetic, kRotational, 
 enum KickMax { kForce2, kNonFinite, kTorque2, kKickMaxes };
 using KickStats = SumMax<kKickSums, kKickMaxes>;
 
-// Second half kick (and, Spin, the angular one); reduces the kinetic stress (times V), the kinetic energy
-// of particles in contact, the largest net force and (Spin) the rotational energy and largest torque.
-template <class Padded, class Vectors, class Scalars, bool Spin>
+// Second half kick (and, Frictional, the angular one); reduces the kinetic stress (times V), the kinetic energy
+// of particles in contact, the largest net force and (Frictional) the rotational energy and largest torque.
+template <class Padded, class Vectors, class Scalars, bool Frictional>
 struct Kick {
   Padded v;
   typename Vectors::const_type f;
   Scalars mass;
   double dt;
-  Vectors omega;  // Spin only
+  Vectors omega;  // Frictional only
   typename Vectors::const_type torque;
   Scalars radius;
 
   KOKKOS_INLINE_FUNCTION void operator()(int i, KickStats& acc) const {
-    if constexpr (Spin) {
+    if constexpr (Frictional) {
       double inertia;
       const Vec3 w = spin_half_kick(omega, torque, mass, radius, i, dt, inertia);
       acc.sum[kRotational] += 0.5 * inertia * norm2(w);
@@ -94,14 +94,14 @@ struct Kick {
   }
 };
 
-// Zeroes a particle's force and (Spin) torque rows once the first half kick has used them: with ParticleSums
-// (contact_forces.hpp) the pair loop adds into them.
-template <class Vectors, bool Spin>
+// Zeroes a particle's force and (Frictional) torque rows once the first half kick has used them: with ParticleSums
+// (force_sinks.hpp) the pair loop adds into them.
+template <class Vectors, bool Frictional>
 struct ClearSums {
   Vectors f, torque;
   KOKKOS_INLINE_FUNCTION void operator()(int i) const {
     store3(f, i, Vec3{});
-    if constexpr (Spin) store3(torque, i, Vec3{});
+    if constexpr (Frictional) store3(torque, i, Vec3{});
   }
 };
 

@@ -10,6 +10,8 @@
 
 #include "grainstate/kernels/cell.hpp"
 #include "grainstate/kernels/errors.hpp"
+#include "grainstate/kernels/profiling.hpp"
+#include "grainstate/kernels/state.hpp"
 
 namespace gs {
 
@@ -124,7 +126,7 @@ class NeighborList {
   // Wraps x into the cell, bins it, and lists every pair closer than `cutoff`.
   template <class Vectors>
   void build(const Vectors& x, const Cell& cell, double contact_range, double skin_length) {
-    Kokkos::Profiling::pushRegion("grainstate::neighbors::build");
+    const ScopedRegion region("grainstate::neighbors::build");
     skin = skin_length;
     cutoff = contact_range + skin_length;
     const int n = static_cast<int>(x.extent(0));
@@ -143,14 +145,14 @@ class NeighborList {
     }
     const int nbins = nb[0] * nb[1] * nb[2];
     if (static_cast<int>(bin_count_.extent(0)) < nbins + 1) {
-      bin_count_ = IntView("gs::neighbors::bin_count", nbins + 1);
-      bin_start_ = IntView("gs::neighbors::bin_start", nbins + 1);
+      bin_count_ = IntView("grainstate::neighbors::bin_count", nbins + 1);
+      bin_start_ = IntView("grainstate::neighbors::bin_start", nbins + 1);
     }
     if (static_cast<int>(bin_of_.extent(0)) != n) {
-      bin_of_ = IntView("gs::neighbors::bin_of", n);
-      bin_items_ = IntView("gs::neighbors::bin_items", n);
-      offsets = IntView("gs::neighbors::offsets", n + 1);
-      s_build_ = Kokkos::View<double* [3], memory_space>("gs::neighbors::s_build", n);
+      bin_of_ = IntView("grainstate::neighbors::bin_of", n);
+      bin_items_ = IntView("grainstate::neighbors::bin_items", n);
+      offsets = IntView("grainstate::neighbors::offsets", n + 1);
+      s_build_ = Kokkos::View<double* [3], memory_space>("grainstate::neighbors::s_build", n);
     }
     Kokkos::deep_copy(bin_count_, 0);
 
@@ -198,7 +200,7 @@ class NeighborList {
     // the previous build's longest row); otherwise a second visit writes the rows.
     const int cap = row_capacity_;
     if (static_cast<std::size_t>(n) * cap > scratch_.extent(0))
-      scratch_ = IntView("gs::neighbors::scratch", static_cast<std::size_t>(n) * cap);
+      scratch_ = IntView("grainstate::neighbors::scratch", static_cast<std::size_t>(n) * cap);
     auto scratch = scratch_;
     int longest = 0;
     Kokkos::parallel_reduce(
@@ -215,7 +217,7 @@ class NeighborList {
     int total = 0;
     Kokkos::deep_copy(total, Kokkos::subview(offs, n));
     if (static_cast<int>(neighbors.extent(0)) < total) {
-      neighbors = IntView("gs::neighbors::list", total + total / 8 + 16);
+      neighbors = IntView("grainstate::neighbors::list", total + total / 8 + 16);
     }
     auto neigh = neighbors;
     const bool from_scratch = longest <= cap;
@@ -234,18 +236,18 @@ class NeighborList {
     index_slots(n);
     L_build_ = cell.L;
     ++builds;
-    Kokkos::Profiling::popRegion();
   }
 
-  // Puts back a list saved from another instance (restart): contents, reference positions, counters.
-  template <class HostInts, class HostVectors>
-  void restore(const HostInts& offs, const HostInts& neigh, const HostVectors& s_build, const Vec3& L_build,
-               int n_builds, double cut, double sk) {
-    offsets = IntView("gs::neighbors::offsets", offs.size());
-    neighbors = IntView("gs::neighbors::list", neigh.size());
-    s_build_ = Kokkos::View<double* [3], memory_space>("gs::neighbors::s_build", s_build.size());
-    bin_of_ = IntView("gs::neighbors::bin_of", s_build.size());
-    bin_items_ = IntView("gs::neighbors::bin_items", s_build.size());
+  // Puts back a list saved by another instance (restart): contents, reference positions, counters.
+  void restore(const EngineCheckpoint::Neighbors& saved) {
+    const auto& offs = saved.offsets;
+    const auto& neigh = saved.neighbors;
+    const auto& s_build = saved.reduced_at_build;
+    offsets = IntView("grainstate::neighbors::offsets", offs.size());
+    neighbors = IntView("grainstate::neighbors::list", neigh.size());
+    s_build_ = Kokkos::View<double* [3], memory_space>("grainstate::neighbors::s_build", s_build.size());
+    bin_of_ = IntView("grainstate::neighbors::bin_of", s_build.size());
+    bin_items_ = IntView("grainstate::neighbors::bin_items", s_build.size());
     auto ho = Kokkos::create_mirror_view(offsets);
     auto hn = Kokkos::create_mirror_view(neighbors);
     auto hs = Kokkos::create_mirror_view(s_build_);
@@ -258,10 +260,10 @@ class NeighborList {
     Kokkos::deep_copy(s_build_, hs);
     slots = offs.empty() ? 0 : offs.back();
     index_slots(static_cast<int>(offs.size()) - 1);
-    L_build_ = L_build;
-    builds = n_builds;
-    cutoff = cut;
-    skin = sk;
+    L_build_ = {saved.length_at_build[0], saved.length_at_build[1], saved.length_at_build[2]};
+    builds = saved.builds;
+    cutoff = saved.cutoff;
+    skin = saved.skin;
   }
 
   // Owner of every slot and (IncomingSlots::Index) the incoming slots of every particle (count -> scan -> fill,
@@ -270,14 +272,15 @@ class NeighborList {
     using Range = Kokkos::RangePolicy<Space>;
     auto offs = offsets;
     auto neigh = neighbors;
-    if (owner.extent(0) < neighbors.extent(0)) owner = IntView("gs::neighbors::owner", neighbors.extent(0));
+    if (owner.extent(0) < neighbors.extent(0)) owner = IntView("grainstate::neighbors::owner", neighbors.extent(0));
     auto own = owner;
     const bool index_incoming = incoming_ == IncomingSlots::Index;
     if (index_incoming) {
-      if (in_slots.extent(0) < neighbors.extent(0)) in_slots = IntView("gs::neighbors::in_slots", neighbors.extent(0));
+      if (in_slots.extent(0) < neighbors.extent(0))
+        in_slots = IntView("grainstate::neighbors::in_slots", neighbors.extent(0));
       if (static_cast<int>(in_offsets.extent(0)) != n + 1) {
-        in_offsets = IntView("gs::neighbors::in_offsets", n + 1);
-        in_count_ = IntView("gs::neighbors::in_count", n + 1);
+        in_offsets = IntView("grainstate::neighbors::in_offsets", n + 1);
+        in_count_ = IntView("grainstate::neighbors::in_count", n + 1);
       }
       Kokkos::deep_copy(in_count_, 0);
     }

@@ -30,21 +30,21 @@ struct ParticleViews {
   int size() const { return static_cast<int>(x.extent(0)); }
 
   explicit ParticleViews(int n = 0)
-      : x("gs::x", n), v("gs::v", n), f("gs::f", n), radius("gs::radius", n), mass("gs::mass", n),
-        id("gs::id", n) {}
+      : x("grainstate::x", n), v("grainstate::v", n), f("grainstate::f", n), radius("grainstate::radius", n),
+        mass("grainstate::mass", n), id("grainstate::id", n) {}
 
-  bool rotations() const { return omega.extent(0) > 0; }
+  bool frictional() const { return omega.extent(0) > 0; }
 
   // Reorders the particles: new i = old perm(i) (a spatial sort). Forces and torques are not carried: the
   // engine sorts only between the drift and the next force evaluation, which recomputes them.
   template <class IntView>
   void permute(const IntView& perm) {
-    permuted(x, perm, "gs::x");
-    permuted(v, perm, "gs::v");
-    if (rotations()) permuted(omega, perm, "gs::omega");
-    permuted(radius, perm, "gs::radius");
-    permuted(mass, perm, "gs::mass");
-    permuted(id, perm, "gs::id");
+    permuted(x, perm, "grainstate::x");
+    permuted(v, perm, "grainstate::v");
+    if (frictional()) permuted(omega, perm, "grainstate::omega");
+    permuted(radius, perm, "grainstate::radius");
+    permuted(mass, perm, "grainstate::mass");
+    permuted(id, perm, "grainstate::id");
   }
 
   // out(i) = in(perm(i)), row by row (a named functor: CUDA allows no device lambda inside a generic one).
@@ -68,12 +68,12 @@ struct ParticleViews {
     a = out;
   }
 
-  void upload(const ParticleData& p, bool with_rotations) {
+  void upload(const ParticleData& p, bool frictional) {
     const int n = static_cast<int>(p.size());
     *this = ParticleViews(n);
-    if (with_rotations) {
-      omega = Vectors("gs::omega", n);
-      torque = Vectors("gs::torque", n);
+    if (frictional) {
+      omega = Vectors("grainstate::omega", n);
+      torque = Vectors("grainstate::torque", n);
       if (p.angular_velocity.size() == p.size()) {
         auto ho = Kokkos::create_mirror_view(omega);
         for (int i = 0; i < n; ++i)
@@ -120,7 +120,7 @@ struct ParticleViews {
       p.id[i] = hid(i);
     }
     p.angular_velocity.clear();
-    if (rotations()) {
+    if (frictional()) {
       auto ho = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), omega);
       p.angular_velocity.resize(n);
       for (int i = 0; i < n; ++i)

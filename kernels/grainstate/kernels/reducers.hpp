@@ -102,7 +102,7 @@ void reduce_items(const char* label, int items, const F& f, Value& result, Parti
   if constexpr (std::is_same<memory_space, Kokkos::HostSpace>::value) {
     if (scratch.partial.extent(0) < static_cast<std::size_t>(items))
       scratch.partial = Kokkos::View<Value*, Kokkos::HostSpace>(
-          Kokkos::view_alloc(Kokkos::WithoutInitializing, "gs::partial_values"), items + items / 4 + 16);
+          Kokkos::view_alloc(Kokkos::WithoutInitializing, "grainstate::partial_values"), items + items / 4 + 16);
     const auto partial = scratch.partial;
     Kokkos::RangePolicy<Space, Kokkos::Schedule<Kokkos::Dynamic>> policy(0, items);
     policy.set_chunk_size(1);

@@ -1,0 +1,24 @@
+#pragma once
+// The cell's dynamics under a CellControl (engine.hpp): host scalars only, one call per time step, before
+// the particles drift in the new cell.
+#include <array>
+
+#include "grainstate/kernels/engine.hpp"
+
+namespace gs {
+
+// Edges (m) and logarithmic strain rates Ldot / L (1/s) of the orthorhombic cell.
+struct CellMotion {
+  std::array<double, 3> length{}, rate{};
+};
+
+// The cell after one step dt. Per axis, with L, V and the rate of `now`:
+//  - Stress: M dLdot/dt = A (sigma_aa - target) - eta Ldot, A = V / L, eta = 2 damping sqrt(k M) with
+//    k = V affine_modulus / L^2; semi-implicit in the damping (stable for any eta); the new rate is capped at
+//    +-max_strain_rate. (stress: the total stress, Voigt order, compression > 0.)
+//  - StrainRate: rate = -value (compression > 0).
+// Then L_new = L (1 + rate dt).
+CellMotion advance_cell(const CellControl& control, const CellMotion& now, const std::array<double, 6>& stress,
+                        double affine_modulus, double dt);
+
+}  // namespace gs

@@ -1,0 +1,416 @@
+#pragma once
+// The engine: one class template per (execution space, contact law), instantiated by the backend dispatch
+// (kernels/engine.cpp) for every backend the Kokkos install enables. It owns the device state of one sample
+// and runs the time step: cell dynamics (cell_control.hpp), half kick + drift (integrator.hpp), list
+// rebuild with history carry-over (neighbor_list.hpp, contact_history.hpp), pair loop (pair_loop.hpp),
+// gather + second half kick.
+#include <Kokkos_Core.hpp>
+#include <cmath>
+#include <stdexcept>
+#include <type_traits>
+
+#include "grainstate/kernels/cell_control.hpp"
+#include "grainstate/kernels/contact_history.hpp"
+#include "grainstate/kernels/engine.hpp"
+#include "grainstate/kernels/engine_checkpoint.hpp"
+#include "grainstate/kernels/integrator.hpp"
+#include "grainstate/kernels/law_factory.hpp"
+#include "grainstate/kernels/neighbor_list.hpp"
+#include "grainstate/kernels/pair_loop.hpp"
+#include "grainstate/kernels/particles.hpp"
+#include "grainstate/kernels/profiling.hpp"
+
+namespace gs {
+// A named namespace and public members: CUDA's extended lambdas may not live in anonymous namespaces or
+// private member functions.
+namespace detail {
+
+inline Vec3 to_vec3(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
+inline std::array<double, 3> to_array(const Vec3& v) { return {v.x, v.y, v.z}; }
+
+template <class Space, class Law>
+class EngineImpl final : public Engine {
+  using memory_space = typename Space::memory_space;
+  using Particles = ParticleViews<Space>;
+  using Scalars = typename Particles::Scalars;
+  using IntView = typename NeighborList<Space>::IntView;
+  using History = TangentialHistory<memory_space>;
+  static constexpr bool kFrictional = Law::frictional;
+  using Output = SlotOutput<memory_space, kFrictional>;
+  // what the time-step kernels take (rows.hpp): the same memory, strides known at compile time
+  using VRows = Rows<3>;
+  using PRows = Rows<4>;  // x | radius, v | mass
+  using OutputRows = SlotRows<Output::kWidth>;
+  // how the slots' forces reach the particles (force_sinks.hpp): frictional on one thread, scatter; else
+  // slot rows and a gather
+  static constexpr bool kScatter = force_sum_for<Space, Law>() == ForceSum::Scatter;
+  using Sink = std::conditional_t<kScatter, ParticleSums<kFrictional>, OutputRows>;
+  // list slots per work item of the pair loop: a vectorised loop on host backends, one slot per GPU thread
+  static constexpr int kChunk = std::is_same<memory_space, Kokkos::HostSpace>::value ? 256 : 1;
+  // particles per work item of the integrator's reductions (reducers.hpp, Chunked)
+  static constexpr int kParticleChunk = std::is_same<memory_space, Kokkos::HostSpace>::value ? 128 : 1;
+
+ public:
+  EngineImpl(const State& s, const std::vector<Contact>* history, const EngineConfig& c, const std::string& name)
+      : name_(name), config_(c), law_(make_law<Law>(c.material)) {
+    particles_.upload(s.particles, kFrictional);
+    cell_.L = to_vec3(s.cell.length);
+    cell_.rate = to_vec3(s.cell.rate);
+    report_.step = s.step;
+    report_.time = s.time;
+    report_.dt = c.time_step;
+    double rmax = 0;
+    for (double r : s.particles.radius) rmax = r > rmax ? r : rmax;
+    contact_range_ = 2.0 * rmax;
+    rebuild();
+    if constexpr (kFrictional)
+      if (history) seed_history(history_, rows(), particles_.size(), *history);
+    compute_forces<true>();
+    kick(0.0);
+  }
+
+  // Restart: every View as it was, no force evaluation (forces, torques and reductions are restored).
+  EngineImpl(const EngineCheckpoint& ck, const EngineConfig& c, const std::string& name)
+      : name_(name), config_(c), law_(make_law<Law>(c.material)) {
+    restore_device_state(ck, kFrictional, particles_, neighbors_, history_);
+    cell_.L = to_vec3(ck.state.cell.length);
+    cell_.rate = to_vec3(ck.state.cell.rate);
+    contact_range_ = ck.contact_range;
+    size_slot_output();
+    report_ = ck.report;
+    report_.length = ck.state.cell.length;
+    report_.rate = ck.state.cell.rate;
+    report_.finite = true;
+    contact_virial_ = ck.contact_virial;
+  }
+
+  EngineCheckpoint checkpoint() const override {
+    EngineCheckpoint ck;
+    save_device_state(particles_, neighbors_, history_, ck);
+    ck.state.cell.length = to_array(cell_.L);
+    ck.state.cell.rate = to_array(cell_.rate);
+    ck.state.time = report_.time;
+    ck.state.step = report_.step;
+    ck.contact_range = contact_range_;
+    ck.report = report_;
+    ck.contact_virial = contact_virial_;
+    return ck;
+  }
+
+  std::string backend() const override { return name_; }
+  bool frictional() const override { return kFrictional; }
+  int concurrency() const override { return Space().concurrency(); }
+  const StepReport& report() const override { return report_; }
+  void set_cell_control(const CellControl& c) override { config_.cell = c; }
+  void set_time_step(double dt) override { report_.dt = dt; }
+  void set_material(const MaterialParams& m) override {
+    config_.material = m;
+    law_ = make_law<Law>(m);
+  }
+
+  void rebuild_neighbors() override { rebuild(); }
+
+  const StepReport& advance(std::int64_t n) override {
+    // the snapshot diagnostics of the pair loop (energies, extremes, counts) on the last step only
+    for (std::int64_t k = 0; k < n; ++k) {
+      step(k + 1 == n);
+      if (!report_.finite) break;
+    }
+    return report_;
+  }
+
+  State state() const override {
+    State s;
+    particles_.download(s.particles);
+    // wrap positions on the way out (the device copy is wrapped at the next list build)
+    for (auto& p : s.particles.position)
+      for (int a = 0; a < 3; ++a) p[a] -= cell_.L[a] * std::floor(p[a] / cell_.L[a]);
+    s.cell.length = to_array(cell_.L);
+    s.cell.rate = to_array(cell_.rate);
+    s.time = report_.time;
+    s.step = report_.step;
+    return s;
+  }
+
+  Snapshot snapshot() const override {
+    Snapshot snap;
+    snap.state = state();
+    snap.force = download_vectors(particles_.f, particles_.size());
+    snap.contacts = extract_contacts();
+    return snap;
+  }
+
+  std::size_t device_bytes() const override {
+    auto bytes = [](const auto& v) { return v.span() * sizeof(typename std::decay_t<decltype(v)>::value_type); };
+    const auto& p = particles_;
+    std::size_t b = bytes(p.x) + bytes(p.v) + bytes(p.f) + bytes(p.radius) + bytes(p.mass) + bytes(p.id);
+    b += bytes(p.omega) + bytes(p.torque) + bytes(history_.force) + bytes(history_.overlap);
+    b += bytes(output_.slot);
+    return b + neighbors_.bytes();
+  }
+  double neighbor_seconds() const override { return neighbor_seconds_; }
+
+ public:  // (implementation class; see the namespace comment)
+  ListRows<IntView> rows() const { return {neighbors_.offsets, neighbors_.neighbors}; }
+
+  // Builds the list (and, when due, sorts the particles); a frictional engine carries its tangential
+  // history over to the new slots by pair.
+  void rebuild() {
+    Kokkos::Timer t;
+    if constexpr (kFrictional) {
+      ListRows<IntView> old_rows;
+      if (neighbors_.builds > 0) old_rows = copy_rows(neighbors_.offsets, neighbors_.neighbors);
+      const History old = history_;
+      neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
+      const IntView perm = sort_due() ? sort_particles() : IntView();
+      history_ = History::allocate(neighbors_.neighbors.extent(0));
+      const int n = particles_.size();
+      if (old_rows.offsets.extent(0) > 0) {
+        if (perm.extent(0) > 0) carry_history_sorted<Space>(old, old_rows, history_, rows(), perm, n);
+        else carry_history<Space>(old, old_rows, history_, rows(), n);
+      }
+    } else {
+      neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
+      if (sort_due()) sort_particles();
+    }
+    size_slot_output();
+    neighbor_seconds_ += t.seconds();
+    report_.rebuilds = neighbors_.builds;
+  }
+
+  void size_slot_output() {
+    if constexpr (kScatter) return;  // no slot rows
+    const std::size_t cap = neighbors_.neighbors.extent(0);
+    if (output_.slot.extent(0) >= cap) return;
+    output_.slot = decltype(output_.slot)("grainstate::slots::output", cap);
+  }
+
+  // Never at the first build: until then particle indices are the caller's, in which a state's contact list
+  // seeds the history and snapshots of the starting configuration are read.
+  bool sort_due() const {
+    return config_.sort_interval > 0 && neighbors_.builds > 1 && neighbors_.builds % config_.sort_interval == 0;
+  }
+
+  // Reorders the particles in the bin order of the list just built, then builds the list again in the new
+  // indices; returns the permutation (new i = old perm(i)).
+  IntView sort_particles() {
+    IntView perm("grainstate::sort::perm", particles_.size());
+    Kokkos::deep_copy(perm, Kokkos::subview(neighbors_.bin_order(), std::make_pair(0, particles_.size())));
+    particles_.permute(perm);
+    --neighbors_.builds;  // one logical rebuild
+    neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
+    return perm;
+  }
+
+  // Cell dynamics (host scalars only), then the device half kick + drift + remap, the list rebuild when
+  // due, the pair loop and the second half kick.
+  void step(bool full) {
+    const double dt = report_.dt;
+    const CellMotion next = advance_cell(config_.cell, {to_array(cell_.L), to_array(cell_.rate)}, report_.stress,
+                                         report_.affine_modulus, dt);
+    const Vec3 Lnew = to_vec3(next.length);
+    const Vec3 scale = {Lnew.x / cell_.L.x, Lnew.y / cell_.L.y, Lnew.z / cell_.L.z};
+    cell_.L = Lnew;
+    cell_.rate = to_vec3(next.rate);
+    const double max_d2 = kick_drift(scale, dt);
+    if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
+    if (full) compute_forces<true>();
+    else compute_forces<false>();
+    kick(dt);
+    report_.step += 1;
+    report_.time += dt;
+  }
+
+  // First half kick, drift and affine remap by `scale`; returns the largest squared displacement since the
+  // last list build (>= 0).
+  double kick_drift(const Vec3& scale, double dt) {
+    double max_d2 = 0;
+    using Half = KickDrift<PRows, VRows, Scalars, kFrictional>;
+    const int n = particles_.size();
+    const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
+    const Half half{rows_of<4>(particles_.x), rows_of<4>(particles_.v), f, particles_.mass,
+                    rows_of<3>(neighbors_.reduced_at_build()), scale, cell_.L, dt, rows_of<3>(particles_.omega),
+                    torque, particles_.radius};
+    if constexpr (kScatter) {  // the pair loop adds into f and torque: clear them once used
+      using Drift = Chunked<Fused<Half, ClearSums<VRows, kFrictional>, double>, double, kParticleChunk>;
+      reduce_items<Space>("grainstate::integrate::kick_drift", Drift::work_items(n),
+                          Drift{{half, {f, torque}}, n}, max_d2, drift_partials_);
+    } else {
+      using Drift = Chunked<Half, double, kParticleChunk>;
+      reduce_items<Space>("grainstate::integrate::kick_drift", Drift::work_items(n), Drift{half, n}, max_d2,
+                          drift_partials_);
+    }
+    return max_d2 > 0.0 ? max_d2 : 0.0;
+  }
+
+  template <bool Full>
+  void compute_forces() {
+    PairStats stats;
+    {
+      const ScopedRegion region("grainstate::contacts");
+      const int slots = neighbors_.slots;
+      using Kernel = PairForces<Law, PRows, VRows, Scalars, IntView, HistoryColumns, Sink, Full, kChunk>;
+      reduce_items<Space>(kFrictional ? "grainstate::contacts::hertz_mindlin" : "grainstate::contacts::hertz",
+                          (slots + kChunk - 1) / kChunk,
+                          Kernel{law_, cell_, rows_of<4>(particles_.x), rows_of<4>(particles_.v),
+                                 rows_of<3>(particles_.omega), particles_.radius, particles_.mass, neighbors_.owner,
+                                 neighbors_.neighbors, columns_of(history_), sink(), report_.dt, slots},
+                          stats, pair_partials_);
+      if constexpr (kFrictional) record_friction<Full>(stats);
+    }
+    for (int k = 0; k < 6; ++k) contact_virial_[k] = stats.sum[kSxx + k];
+    report_.dissipated_energy += stats.sum[kDampingPower] * report_.dt;
+    if constexpr (Full) {
+      // (the cell damping uses affine_modulus between full evaluations: at most one advance() old)
+      report_.elastic_energy = stats.sum[kElastic];
+      report_.affine_modulus = stats.sum[kStiffnessVirial] / (5.0 * cell_.volume());
+      report_.contacts = static_cast<int>(stats.sum[kContacts]);
+      report_.max_overlap_ratio = stats.max[kOverlapRatio] > 0 ? stats.max[kOverlapRatio] : 0.0;
+      report_.max_contact_frequency = stats.max[kFrequency2] > 0 ? std::sqrt(stats.max[kFrequency2]) : 0.0;
+    }
+  }
+
+  // The pair loop's friction sums into the report (frictional engines).
+  template <bool Full>
+  void record_friction(const PairStats& stats) {
+    report_.friction_work += stats.sum[kFrictionWork];
+    report_.stiffness_loss += stats.sum[kStiffnessLoss];
+    report_.collisions += static_cast<std::int64_t>(stats.sum[kNewContacts]);
+    if constexpr (Full) {
+      report_.sliding_contacts = static_cast<int>(stats.sum[kSliding]);
+      report_.mean_mobilised_friction = stats.sum[kContacts] > 0 ? stats.sum[kMobilised] / stats.sum[kContacts] : 0.0;
+      report_.tangential_energy = stats.sum[kTangentialEnergy];
+    }
+  }
+
+  Sink sink() const {
+    if constexpr (kScatter) return {rows_of<3>(particles_.f), rows_of<3>(particles_.torque)};
+    else return rows_of(output_);
+  }
+
+  // The particles' net forces (and torques), the second half kick by dt, and the report's stress, energies
+  // and extremes.
+  void kick(double dt) {
+    KickStats stats;
+    using Half = Kick<PRows, VRows, Scalars, kFrictional>;
+    const int n = particles_.size();
+    const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
+    const Half half{rows_of<4>(particles_.v), f, particles_.mass, dt, rows_of<3>(particles_.omega), torque,
+                    particles_.radius};
+    if constexpr (kScatter) {  // the sums are in f and torque already
+      using Finish = ScaleCouples<VRows, Scalars, kFrictional>;
+      using Pass = Chunked<Fused<Finish, Half, KickStats>, KickStats, kParticleChunk>;
+      reduce_items<Space>("grainstate::integrate::gather_kick", Pass::work_items(n),
+                          Pass{{Finish{torque, particles_.radius}, half}, n}, stats, kick_partials_);
+    } else {
+      using Gather = GatherForces<VRows, Scalars, IntView, OutputRows, kFrictional>;
+      using Pass = Chunked<Fused<Gather, Half, KickStats>, KickStats, kParticleChunk>;
+      reduce_items<Space>("grainstate::integrate::gather_kick", Pass::work_items(n),
+                          Pass{{Gather{f, torque, particles_.radius, neighbors_.offsets, neighbors_.in_offsets,
+                                       neighbors_.in_slots, rows_of(output_)},
+                                half},
+                               n},
+                          stats, kick_partials_);
+    }
+    record_kick(stats);
+  }
+
+  void record_kick(const KickStats& stats) {
+    const double V = cell_.volume();
+    double ke = 0;
+    for (int k = 0; k < 6; ++k) report_.stress[k] = (contact_virial_[k] + stats.sum[k]) / V;
+    for (int k = 0; k < 3; ++k) ke += 0.5 * stats.sum[k];
+    report_.kinetic_energy = ke;
+    report_.loaded_kinetic_energy = stats.sum[kLoadedKinetic];
+    report_.max_force = std::sqrt(stats.max[kForce2] > 0 ? stats.max[kForce2] : 0.0);
+    if constexpr (kFrictional) {
+      report_.rotational_energy = stats.sum[kRotational];
+      report_.max_torque = std::sqrt(stats.max[kTorque2] > 0 ? stats.max[kTorque2] : 0.0);
+    }
+    report_.length = to_array(cell_.L);
+    report_.rate = to_array(cell_.rate);
+    bool finite = stats.max[kNonFinite] <= 0.0 && std::isfinite(ke);
+    for (double s : report_.stress) finite = finite && std::isfinite(s);
+    report_.finite = finite;
+  }
+
+  // The contacts of the current configuration (pairs i < j that touch), in list order.
+  std::vector<Contact> extract_contacts() const {
+    const int n = particles_.size();
+    IntView count("grainstate::contacts::count", n + 1);
+    auto x = particles_.x;
+    auto v = particles_.v;
+    auto r = particles_.radius;
+    auto m = particles_.mass;
+    auto offs = neighbors_.offsets;
+    auto neigh = neighbors_.neighbors;
+    const Cell cell = cell_;
+    const Law law = law_;
+    using Range = Kokkos::RangePolicy<Space>;
+    Kokkos::parallel_for("grainstate::contacts::count", Range(0, n), KOKKOS_LAMBDA(int i) {
+      int c = 0;
+      PairState<double> p;
+      for (int k = offs(i); k < offs(i + 1); ++k) c += touching_pair(cell, x, v, r, m, i, neigh(k), p) ? 1 : 0;
+      count(i) = c;
+    });
+    exclusive_scan<Space>("grainstate::contacts::scan", count, count, n);
+    int total = 0;
+    Kokkos::deep_copy(total, Kokkos::subview(count, n));
+    Kokkos::View<int* [2], memory_space> pairs("grainstate::contacts::pairs", total);
+    Kokkos::View<double* [9], memory_space> data("grainstate::contacts::data", total);
+    const History hist = history_;
+    constexpr bool frictional = kFrictional;
+    Kokkos::parallel_for("grainstate::contacts::fill", Range(0, n), KOKKOS_LAMBDA(int i) {
+      int c = count(i);
+      PairState<double> p;
+      for (int k = offs(i); k < offs(i + 1); ++k) {
+        const int j = neigh(k);
+        if (!touching_pair(cell, x, v, r, m, i, j, p)) continue;
+        pairs(c, 0) = i;
+        pairs(c, 1) = j;
+        data(c, 0) = p.geometry.overlap;
+        data(c, 1) = law.normal_force(p.geometry).force;
+        data(c, 2) = p.branch.x;
+        data(c, 3) = p.branch.y;
+        data(c, 4) = p.branch.z;
+        for (int a = 0; a < 3; ++a) data(c, 5 + a) = frictional ? hist.force(k, a) : 0.0;
+        data(c, 8) = frictional ? law.friction_limit(p.geometry) : 0.0;
+        ++c;
+      }
+    });
+    auto hp = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pairs);
+    auto hd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), data);
+    std::vector<Contact> out(total);
+    for (int c = 0; c < total; ++c) {
+      out[c].i = hp(c, 0);
+      out[c].j = hp(c, 1);
+      out[c].overlap = hd(c, 0);
+      out[c].normal_force = hd(c, 1);
+      out[c].branch = {hd(c, 2), hd(c, 3), hd(c, 4)};
+      out[c].tangential_force = {hd(c, 5), hd(c, 6), hd(c, 7)};
+      const double ft = std::sqrt(hd(c, 5) * hd(c, 5) + hd(c, 6) * hd(c, 6) + hd(c, 7) * hd(c, 7));
+      out[c].sliding = Law::slides(ft, hd(c, 8));
+    }
+    return out;
+  }
+
+  std::string name_;
+  EngineConfig config_;
+  Law law_;
+  Particles particles_;
+  NeighborList<Space> neighbors_{kScatter ? IncomingSlots::Skip : IncomingSlots::Index};
+  History history_;
+  Output output_;
+  // per-work-item values of the time step's reductions (reducers.hpp, reduce_items)
+  PartialValues<double> drift_partials_;
+  PartialValues<PairStats> pair_partials_;
+  PartialValues<KickStats> kick_partials_;
+  Cell cell_{};
+  double contact_range_ = 0;
+  std::array<double, 6> contact_virial_{};
+  double neighbor_seconds_ = 0;
+  StepReport report_;
+};
+
+}  // namespace detail
+}  // namespace gs
