@@ -64,6 +64,127 @@ ElasticModuli elastic_moduli(const Snapshot& s, const StiffnessOptions& opt) {
   return elastic_moduli(s, opt, measure(s, opt.min_contacts));
 }
 
+namespace {
+
+// The stiffness matrix of the backbone in blocks: Hqq (particle unknowns, as triplets), Hqe (particles x
+// strain), Hee (strain x strain). m unknowns per particle: u (and, tangential, phi scaled by a_ref).
+struct Assembly {
+  int m = 3;
+  std::vector<int> index;  // particle -> backbone index, -1 for rattlers
+  std::vector<Eigen::Triplet<double>> hqq;
+  Eigen::MatrixXd hqe;
+  Eigen::Matrix<double, 6, 6> hee = Eigen::Matrix<double, 6, 6>::Zero();
+};
+
+// One contact's stiffness H on its local unknowns [u_i, (phi_i), u_j, (phi_j), e], added into the blocks.
+// G maps them to the relative displacement, T to the tangential one at the contact point.
+void add_contact(const Snapshot& s, const Contact& k, const StiffnessOptions& opt, double a_ref, Assembly& as,
+                 ElasticModuli& out) {
+  const auto& p = s.state.particles;
+  const int m = as.m;
+  const int nl = 2 * m + 6;
+  const double e_star = contact::effective_young(opt.material);
+  const double g_star = contact::effective_shear(opt.material);
+  const Mat3 I3 = Mat3::Identity();
+  Eigen::MatrixXd G(3, nl), T(3, nl), H(nl, nl);
+  const Vec3e r = to_eigen(k.branch);
+  const double d = r.norm();
+  const Vec3e nrm = r / d;
+  const Mat3 P = I3 - nrm * nrm.transpose();
+  const double ri = p.radius[k.i], rj = p.radius[k.j];
+  const double root = std::sqrt(contact::reduced(ri, rj) * k.overlap);
+  const double kn = contact::hertz_stiffness(e_star, root);
+  double kt = opt.tangential ? contact::mindlin_stiffness(g_star, root) : 0.0;
+  if (k.sliding && opt.sliding == StiffnessOptions::Sliding::Free) {
+    kt = 0.0;
+    ++out.sliding_free;
+  }
+  const double fn = contact::hertz_force(e_star, root, k.overlap);
+  const auto A = affine_map(r);
+
+  G.setZero();
+  G.block<3, 3>(0, 0) = -I3;
+  G.block<3, 3>(0, m) = I3;
+  G.block<3, 6>(0, 2 * m) = A;
+  H.noalias() = kn * (G.transpose() * nrm) * (nrm.transpose() * G);
+  if (opt.tangential) {
+    const Mat3 N = cross_matrix(nrm);
+    T.noalias() = P * G;
+    T.block<3, 3>(0, 3) = (ri / a_ref) * N;
+    T.block<3, 3>(0, m + 3) = (rj / a_ref) * N;
+    H.noalias() += kt * T.transpose() * T;
+  }
+  if (opt.prestress) H.noalias() -= (fn / d) * G.transpose() * P * G;
+
+  const int base[2] = {as.index[k.i] * m, as.index[k.j] * m};
+  for (int bi = 0; bi < 2; ++bi) {
+    for (int bj = 0; bj < 2; ++bj)
+      for (int x = 0; x < m; ++x)
+        for (int y = 0; y < m; ++y) {
+          const double v = H(bi * m + x, bj * m + y);
+          if (v != 0.0) as.hqq.emplace_back(base[bi] + x, base[bj] + y, v);
+        }
+    for (int x = 0; x < m; ++x) as.hqe.row(base[bi] + x) += H.block(bi * m + x, 2 * m, 1, 6);
+  }
+  as.hee += H.block<6, 6>(2 * m, 2 * m);
+  ++out.contacts;
+}
+
+// C += Hqe^T X with Hqq X = -Hqe: the strain-strain stiffness the relaxed particle unknowns remove from Hee.
+// Records the solver, and (LDL^T) the negative pivots and the mechanisms (zero pivots less the three
+// translations).
+void add_relaxation(const Eigen::SparseMatrix<double>& Hqq, const Eigen::MatrixXd& Hqe, const StiffnessOptions& opt,
+                    double mean_diag, Eigen::Matrix<double, 6, 6>& C, ElasticModuli& out) {
+  const int nq = static_cast<int>(Hqq.rows());
+  Eigen::MatrixXd X;
+  bool solved = false;
+#ifdef GS_HAVE_CHOLMOD
+  if (opt.solver == StiffnessOptions::Solver::Auto) {
+    // supernodal Cholesky: fails (not positive definite) when prestress destabilises the network
+    Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> llt(Hqq);
+    if (llt.info() == Eigen::Success) {
+      X = llt.solve(-Hqe);
+      solved = llt.info() == Eigen::Success;
+      out.solver = "cholmod-supernodal-llt";
+      out.mechanisms = -1;  // not counted by this factorisation
+    }
+  }
+#endif
+  if (!solved) {
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(Hqq);
+    if (ldlt.info() != Eigen::Success)
+      throw std::runtime_error("elastic_moduli: the stiffness matrix could not be factorised");
+    const Eigen::VectorXd D = ldlt.vectorD();
+    int small = 0;
+    for (int q = 0; q < nq; ++q) {
+      if (D(q) < -1e-8 * mean_diag) ++out.negative_pivots;
+      else if (D(q) < 1e-8 * mean_diag) ++small;
+    }
+    out.mechanisms = std::max(0, small - 3);
+    X = ldlt.solve(-Hqe);
+    if (ldlt.info() != Eigen::Success) throw std::runtime_error("elastic_moduli: the solve failed");
+    out.solver = "eigen-simplicial-ldlt";
+  }
+  C += Hqe.transpose() * X;
+}
+
+// The moduli and wave speeds of the relaxed (C) and affine (Ca) stiffness tensors.
+void fill_moduli(const Eigen::Matrix<double, 6, 6>& C, const Eigen::Matrix<double, 6, 6>& Ca, ElasticModuli& out) {
+  out.stiffness = to_voigt6(C);
+  out.affine = to_voigt6(Ca);
+  out.bulk_modulus = bulk_of(out.stiffness);
+  out.shear_modulus = shear_of(out.stiffness);
+  out.c11 = out.stiffness[0][0];
+  out.c33 = out.stiffness[2][2];
+  out.bulk_voigt = bulk_of(out.affine);
+  out.shear_voigt = shear_of(out.affine);
+  const double m_p = out.bulk_modulus + 4.0 / 3.0 * out.shear_modulus;
+  out.v_p = m_p > 0 ? std::sqrt(m_p / out.density) : 0.0;
+  out.v_s = out.shear_modulus > 0 ? std::sqrt(out.shear_modulus / out.density) : 0.0;
+}
+
+}  // namespace
+
 ElasticModuli elastic_moduli(const Snapshot& s, const StiffnessOptions& opt, const Measurements& meas) {
   const auto t0 = std::chrono::steady_clock::now();
   const auto& p = s.state.particles;
@@ -79,129 +200,35 @@ ElasticModuli elastic_moduli(const Snapshot& s, const StiffnessOptions& opt, con
   for (double m : p.mass) mass += m;
   out.density = mass / V;
 
-  const int m = opt.tangential ? 6 : 3;  // unknowns per particle
-  std::vector<int> index(n, -1);
+  Assembly as;
+  as.m = opt.tangential ? 6 : 3;  // unknowns per particle
+  const int m = as.m;
+  as.index.assign(n, -1);
   int nb = 0;
   for (int i = 0; i < n; ++i)
-    if (!bb.rattler[i]) index[i] = nb++;
+    if (!bb.rattler[i]) as.index[i] = nb++;
   out.backbone_particles = nb;
   const int nq = nb * m;
   out.unknowns = nq;
 
-  const double e_star = contact::effective_young(opt.material);
-  const double g_star = contact::effective_shear(opt.material);
-  const double a_ref = meas.mean_diameter;
-
-  // local unknowns of a contact: [u_i, (phi_i), u_j, (phi_j), e]
-  const int nl = 2 * m + 6;
-  Eigen::MatrixXd G(3, nl), T(3, nl), H(nl, nl);
-  std::vector<Eigen::Triplet<double>> trip;
-  trip.reserve(static_cast<std::size_t>(bb.backbone_contacts) * 4 * m * m + nq);
-  Eigen::MatrixXd Hqe = Eigen::MatrixXd::Zero(nq, 6);
-  Eigen::Matrix<double, 6, 6> Hee = Eigen::Matrix<double, 6, 6>::Zero();
-  const Mat3 I3 = Mat3::Identity();
-
-  for (std::size_t c = 0; c < s.contacts.size(); ++c) {
-    if (!bb.active_contact[c]) continue;
-    const auto& k = s.contacts[c];
-    const Vec3e r = to_eigen(k.branch);
-    const double d = r.norm();
-    const Vec3e nrm = r / d;
-    const Mat3 P = I3 - nrm * nrm.transpose();
-    const double ri = p.radius[k.i], rj = p.radius[k.j];
-    const double root = std::sqrt(contact::reduced(ri, rj) * k.overlap);
-    const double kn = contact::hertz_stiffness(e_star, root);
-    double kt = opt.tangential ? contact::mindlin_stiffness(g_star, root) : 0.0;
-    if (k.sliding && opt.sliding == StiffnessOptions::Sliding::Free) {
-      kt = 0.0;
-      ++out.sliding_free;
-    }
-    const double fn = contact::hertz_force(e_star, root, k.overlap);
-    const auto A = affine_map(r);
-
-    G.setZero();
-    G.block<3, 3>(0, 0) = -I3;
-    G.block<3, 3>(0, m) = I3;
-    G.block<3, 6>(0, 2 * m) = A;
-    H.noalias() = kn * (G.transpose() * nrm) * (nrm.transpose() * G);
-    if (opt.tangential) {
-      const Mat3 N = cross_matrix(nrm);
-      T.noalias() = P * G;
-      T.block<3, 3>(0, 3) = (ri / a_ref) * N;
-      T.block<3, 3>(0, m + 3) = (rj / a_ref) * N;
-      H.noalias() += kt * T.transpose() * T;
-    }
-    if (opt.prestress) H.noalias() -= (fn / d) * G.transpose() * P * G;
-
-    const int base[2] = {index[k.i] * m, index[k.j] * m};
-    for (int bi = 0; bi < 2; ++bi) {
-      for (int bj = 0; bj < 2; ++bj)
-        for (int x = 0; x < m; ++x)
-          for (int y = 0; y < m; ++y) {
-            const double v = H(bi * m + x, bj * m + y);
-            if (v != 0.0) trip.emplace_back(base[bi] + x, base[bj] + y, v);
-          }
-      for (int x = 0; x < m; ++x) Hqe.row(base[bi] + x) += H.block(bi * m + x, 2 * m, 1, 6);
-    }
-    Hee += H.block<6, 6>(2 * m, 2 * m);
-    ++out.contacts;
-  }
+  as.hqq.reserve(static_cast<std::size_t>(bb.backbone_contacts) * 4 * m * m + nq);
+  as.hqe = Eigen::MatrixXd::Zero(nq, 6);
+  for (std::size_t c = 0; c < s.contacts.size(); ++c)
+    if (bb.active_contact[c]) add_contact(s, s.contacts[c], opt, meas.mean_diameter, as, out);
 
   double mean_diag = 0;
-  for (const auto& t : trip)
+  for (const auto& t : as.hqq)
     if (t.row() == t.col()) mean_diag += t.value();
   mean_diag = nq > 0 && mean_diag > 0 ? mean_diag / nq : 1.0;
-  for (int q = 0; q < nq; ++q) trip.emplace_back(q, q, 1e-10 * mean_diag);
+  for (int q = 0; q < nq; ++q) as.hqq.emplace_back(q, q, 1e-10 * mean_diag);
   Eigen::SparseMatrix<double> Hqq(nq, nq);
-  Hqq.setFromTriplets(trip.begin(), trip.end());
+  Hqq.setFromTriplets(as.hqq.begin(), as.hqq.end());
 
-  Eigen::Matrix<double, 6, 6> C = Hee;
-  if (nq > 0) {
-    Eigen::MatrixXd X;
-    bool solved = false;
-#ifdef GS_HAVE_CHOLMOD
-    if (opt.solver == StiffnessOptions::Solver::Auto) {
-      // supernodal Cholesky: fails (not positive definite) when prestress destabilises the network
-      Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> llt(Hqq);
-      if (llt.info() == Eigen::Success) {
-        X = llt.solve(-Hqe);
-        solved = llt.info() == Eigen::Success;
-        out.solver = "cholmod-supernodal-llt";
-        out.mechanisms = -1;  // not counted by this factorisation
-      }
-    }
-#endif
-    if (!solved) {
-      Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(Hqq);
-      if (ldlt.info() != Eigen::Success)
-        throw std::runtime_error("elastic_moduli: the stiffness matrix could not be factorised");
-      const Eigen::VectorXd D = ldlt.vectorD();
-      int small = 0;
-      for (int q = 0; q < nq; ++q) {
-        if (D(q) < -1e-8 * mean_diag) ++out.negative_pivots;
-        else if (D(q) < 1e-8 * mean_diag) ++small;
-      }
-      out.mechanisms = std::max(0, small - 3);
-      X = ldlt.solve(-Hqe);
-      if (ldlt.info() != Eigen::Success) throw std::runtime_error("elastic_moduli: the solve failed");
-      out.solver = "eigen-simplicial-ldlt";
-    }
-    C += Hqe.transpose() * X;
-  }
+  Eigen::Matrix<double, 6, 6> C = as.hee;
+  if (nq > 0) add_relaxation(Hqq, as.hqe, opt, mean_diag, C, out);
   C = (0.5 / V) * (C + C.transpose()).eval();
-  const Eigen::Matrix<double, 6, 6> Ca = 0.5 * (Hee + Hee.transpose()) / V;
-
-  out.stiffness = to_voigt6(C);
-  out.affine = to_voigt6(Ca);
-  out.bulk_modulus = bulk_of(out.stiffness);
-  out.shear_modulus = shear_of(out.stiffness);
-  out.c11 = out.stiffness[0][0];
-  out.c33 = out.stiffness[2][2];
-  out.bulk_voigt = bulk_of(out.affine);
-  out.shear_voigt = shear_of(out.affine);
-  const double m_p = out.bulk_modulus + 4.0 / 3.0 * out.shear_modulus;
-  out.v_p = m_p > 0 ? std::sqrt(m_p / out.density) : 0.0;
-  out.v_s = out.shear_modulus > 0 ? std::sqrt(out.shear_modulus / out.density) : 0.0;
+  const Eigen::Matrix<double, 6, 6> Ca = 0.5 * (as.hee + as.hee.transpose()) / V;
+  fill_moduli(C, Ca, out);
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }

@@ -11,8 +11,8 @@
 // preparation steps when comparing builds).
 //
 // The packing: a 16^3 simple-cubic lattice (spacing 1.6 d, jitter 0.2 d) compressed at constant strain
-// rate to Phi = 0.645 over 40000 steps of 2e-8 s and relaxed 2000 steps (the LAMMPS anchor's protocol,
-// shared/lammps/in.dense_hertz_mindlin), then tiled periodically (2^3 copies: 32k, 4^3: 256k). Tiling a
+// rate to Phi = 0.645 over 40000 steps of 2e-8 s and relaxed 2000 steps (the protocol of the LAMMPS
+// reference run, shared/lammps/in.dense_hertz_mindlin), then tiled periodically (2^3 copies: 32k, 4^3: 256k). Tiling a
 // periodic packing gives the same local structure at every size, so the numbers compare like for like.
 #include <Kokkos_Core.hpp>
 #include <fmt/format.h>

@@ -5,9 +5,9 @@
 #   bash bench/lammps_side_by_side.sh [--ranks R] [--steps N] [--sizes 4096,32768] [--repeat K]
 #
 # R: LAMMPS MPI ranks and grainstate OpenMP threads (default 2; R = 1 compares LAMMPS serial with
-# grainstate's serial backend). The packing is bench_dense_steps' (the LAMMPS anchor's protocol:
+# grainstate's serial backend). The packing is bench_dense_steps' (the protocol of the LAMMPS reference run:
 # shared/lammps/in.dense_hertz_mindlin), written as LAMMPS data files; LAMMPS runs
-# bench/lammps/in.side_by_side (the anchor's pair style, skin, time step) from them.
+# bench/lammps/in.side_by_side (the reference run's pair style, skin, time step) from them.
 # K (default 1): for every size the two codes run alternately K times, so that each grainstate run has a
 # LAMMPS run next to it in time (a shared machine's speed drifts by tens of per cent within minutes). The
 # table gives the best run of each code, the ratio of the bests, and the lowest and highest ratio of a

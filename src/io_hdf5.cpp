@@ -380,6 +380,38 @@ EngineCheckpoint read_checkpoint(const std::string& path, RunPosition* pos, Stat
   return ck;
 }
 
+namespace {
+// /contacts of a state file of n particles (`frictional`: the sample has angular velocities).
+std::vector<Contact> read_contacts(const Reader& r, hid_t file, hsize_t n, bool frictional) {
+  hsize_t nc = 0;
+  auto pairs = r.dataset<int>("contacts/pairs", 2, &nc);
+  auto overlap = r.dataset_rows<double>("contacts/overlap", 1, nc);
+  auto fn = r.dataset_rows<double>("contacts/normal_force", 1, nc);
+  auto branch = r.dataset_rows<double>("contacts/branch", 3, nc);
+  const bool history = frictional ||
+                       H5Lexists(file, "contacts/tangential_force", H5P_DEFAULT) > 0 ||
+                       H5Lexists(file, "contacts/sliding", H5P_DEFAULT) > 0;
+  auto ft = history ? r.dataset_rows<double>("contacts/tangential_force", 3, nc) : std::vector<double>(3 * nc, 0.0);
+  auto sliding = history ? r.dataset_rows<int>("contacts/sliding", 1, nc) : std::vector<int>(nc, 0);
+  std::vector<Contact> contacts(nc);
+  for (hsize_t c = 0; c < nc; ++c) {
+    auto& k = contacts[c];
+    k.i = pairs[2 * c];
+    k.j = pairs[2 * c + 1];
+    if (k.i < 0 || k.j < 0 || static_cast<hsize_t>(k.i) >= n || static_cast<hsize_t>(k.j) >= n)
+      r.fail(fmt::format("contact {} names a particle out of range", c));
+    k.overlap = overlap[c];
+    k.normal_force = fn[c];
+    for (int a = 0; a < 3; ++a) {
+      k.branch[a] = branch[3 * c + a];
+      k.tangential_force[a] = ft[3 * c + a];
+    }
+    k.sliding = sliding[c] != 0;
+  }
+  return contacts;
+}
+}  // namespace
+
 Snapshot read_state(const std::string& path, StateFileInfo* info) {
   quiet_hdf5();
   if (!std::filesystem::exists(path)) throw IoError(fmt::format("state file '{}' does not exist", path));
@@ -435,31 +467,7 @@ Snapshot read_state(const std::string& path, StateFileInfo* info) {
     for (hsize_t i = 0; i < n; ++i)
       for (int a = 0; a < 3; ++a) p.angular_velocity[i][a] = w[3 * i + a];
   }
-  hsize_t nc = 0;
-  auto pairs = r.dataset<int>("contacts/pairs", 2, &nc);
-  auto overlap = r.dataset_rows<double>("contacts/overlap", 1, nc);
-  auto fn = r.dataset_rows<double>("contacts/normal_force", 1, nc);
-  auto branch = r.dataset_rows<double>("contacts/branch", 3, nc);
-  const bool history = !p.angular_velocity.empty() ||
-                       H5Lexists(file, "contacts/tangential_force", H5P_DEFAULT) > 0 ||
-                       H5Lexists(file, "contacts/sliding", H5P_DEFAULT) > 0;
-  auto ft = history ? r.dataset_rows<double>("contacts/tangential_force", 3, nc) : std::vector<double>(3 * nc, 0.0);
-  auto sliding = history ? r.dataset_rows<int>("contacts/sliding", 1, nc) : std::vector<int>(nc, 0);
-  s.contacts.resize(nc);
-  for (hsize_t c = 0; c < nc; ++c) {
-    auto& k = s.contacts[c];
-    k.i = pairs[2 * c];
-    k.j = pairs[2 * c + 1];
-    if (k.i < 0 || k.j < 0 || static_cast<hsize_t>(k.i) >= n || static_cast<hsize_t>(k.j) >= n)
-      r.fail(fmt::format("contact {} names a particle out of range", c));
-    k.overlap = overlap[c];
-    k.normal_force = fn[c];
-    for (int a = 0; a < 3; ++a) {
-      k.branch[a] = branch[3 * c + a];
-      k.tangential_force[a] = ft[3 * c + a];
-    }
-    k.sliding = sliding[c] != 0;
-  }
+  s.contacts = read_contacts(r, file, n, !p.angular_velocity.empty());
   return s;
 }
 

@@ -8,11 +8,7 @@
 // With eight lanes and AVX-512VL, rows move by transposition: one 256-bit load per row (x | radius and
 // v | mass are rows of four; omega's rows of three are read with a masked load, so its last row is safe) and
 // a few permutations, and eight slot rows leave as three (width 3) or six (width 6) full vector stores.
-// Measured on the same run (bench_dense_steps, one thread): at 32768 beads the transposition took the
-// frictional engine from 7.1 to 11.7·10^6 particle-steps/s and the frictionless one from 14.9 to 18.7·10^6
-// (the stores alone: 7.1 -> 9.7); radius and mass in the rows then gave +8 % frictional at 262k (one thread),
-// +22 % frictionless (two threads). Elsewhere (four lanes) a pack is built from one braced list of scalar
-// loads, and stored lane by lane.
+// Elsewhere (four lanes) a pack is built from one braced list of scalar loads, and stored lane by lane.
 #include <utility>
 
 #include "grainstate/kernels/rows.hpp"

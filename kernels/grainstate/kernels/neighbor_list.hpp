@@ -130,6 +130,23 @@ class NeighborList {
     skin = skin_length;
     cutoff = contact_range + skin_length;
     const int n = static_cast<int>(x.extent(0));
+    check_cell(cell);
+    Bins nb;
+    for (int a = 0; a < 3; ++a) {
+      nb[a] = static_cast<int>(cell.L[a] / cutoff);
+      if (nb[a] < 3) nb[a] = 1;  // one bin along the axis; the minimum image does the rest
+    }
+    bin_particles(x, cell, nb);
+    slots = list_pairs(x, cell, nb);
+    index_slots(n);
+    L_build_ = cell.L;
+    ++builds;
+  }
+
+  // The steps of build (public: CUDA's extended lambdas may not live in private member functions).
+  using Bins = int[3];  // bins per axis
+
+  void check_cell(const Cell& cell) const {
     for (int a = 0; a < 3; ++a) {
       if (cell.L[a] < 2.0 * cutoff) {
         throw SimulationError(
@@ -138,11 +155,13 @@ class NeighborList {
             " m: the sample is too small for minimum-image periodicity (use more particles)");
       }
     }
-    int nb[3];
-    for (int a = 0; a < 3; ++a) {
-      nb[a] = static_cast<int>(cell.L[a] / cutoff);
-      if (nb[a] < 3) nb[a] = 1;  // one bin along the axis; the minimum image does the rest
-    }
+  }
+
+  // Wraps x into the cell, stores the reduced positions, and sorts the particles into bins (bin_items_ in
+  // bin order, each bin's particles ascending).
+  template <class Vectors>
+  void bin_particles(const Vectors& x, const Cell& cell, const Bins& nb) {
+    const int n = static_cast<int>(x.extent(0));
     const int nbins = nb[0] * nb[1] * nb[2];
     if (static_cast<int>(bin_count_.extent(0)) < nbins + 1) {
       bin_count_ = IntView("grainstate::neighbors::bin_count", nbins + 1);
@@ -192,10 +211,17 @@ class NeighborList {
     Kokkos::parallel_for(
         "grainstate::neighbors::bin_sort", Range(0, nbins),
         KOKKOS_LAMBDA(int b) { insertion_sort(bin_items, bin_start(b), bin_start(b + 1)); });
+  }
 
+  // The rows of the binned particles: offsets and neighbors, each row sorted by partner; returns the slot
+  // count.
+  template <class Vectors>
+  int list_pairs(const Vectors& x, const Cell& cell, const Bins& nb) {
+    const int n = static_cast<int>(x.extent(0));
+    using Range = Kokkos::RangePolicy<Space>;
     const double rc2 = cutoff * cutoff;
     auto offs = offsets;
-    const BinVisitor<Vectors, IntView> visit{x, bin_of, bin_start, bin_items, cell, rc2, nbx, nby, nbz};
+    const BinVisitor<Vectors, IntView> visit{x, bin_of_, bin_start_, bin_items_, cell, rc2, nb[0], nb[1], nb[2]};
     // One visit of the bins when every row fits the scratch (row_capacity_ partners per particle, sized from
     // the previous build's longest row); otherwise a second visit writes the rows.
     const int cap = row_capacity_;
@@ -232,11 +258,9 @@ class NeighborList {
           insertion_sort(neigh, base, base + n_i);
         });
     row_capacity_ = longest + longest / 8 + 2;
-    slots = total;
-    index_slots(n);
-    L_build_ = cell.L;
-    ++builds;
+    return total;
   }
+
 
   // Puts back a list saved by another instance (restart): contents, reference positions, counters.
   void restore(const EngineCheckpoint::Neighbors& saved) {
