@@ -180,4 +180,45 @@ TYPED_TEST(NeighborListTest, SmallBoxWithOneBinPerAxis) {
   EXPECT_THROW(list.build(p.x, tiny, range, 0.1 * range), gs::SimulationError);
 }
 
+// Every profiling region the list opens is closed again, also when a build throws (ScopedRegion).
+int g_pushes = 0, g_open_regions = 0;
+void on_push(const char*) {
+  ++g_pushes;
+  ++g_open_regions;
+}
+void on_pop() { --g_open_regions; }
+struct RegionCounting {
+  RegionCounting() {
+    g_pushes = g_open_regions = 0;
+    Kokkos::Tools::Experimental::set_push_region_callback(on_push);
+    Kokkos::Tools::Experimental::set_pop_region_callback(on_pop);
+  }
+  ~RegionCounting() {
+    Kokkos::Tools::Experimental::set_push_region_callback(nullptr);
+    Kokkos::Tools::Experimental::set_pop_region_callback(nullptr);
+  }
+};
+
+TYPED_TEST(NeighborListTest, ProfilingRegionsCloseWhenABuildThrows) {
+  using Space = TypeParam;
+  gs::SampleParams sp;
+  sp.particles = 12;
+  gs::State s = gs::make_granular_gas(sp);
+  gs::ParticleViews<Space> p;
+  p.upload(s.particles, false);
+  gs::Cell cell;
+  cell.L = {s.cell.length[0], s.cell.length[1], s.cell.length[2]};
+  const double range = 1e-3;
+  gs::NeighborList<Space> list;
+  const RegionCounting counting;
+  list.build(p.x, cell, range, 0.1 * range);
+  EXPECT_EQ(g_pushes, 1);
+  EXPECT_EQ(g_open_regions, 0);
+  gs::Cell tiny = cell;
+  tiny.L.x = 1.5 * range;
+  EXPECT_THROW(list.build(p.x, tiny, range, 0.1 * range), gs::SimulationError);
+  EXPECT_EQ(g_pushes, 2);
+  EXPECT_EQ(g_open_regions, 0) << "the region closes on the way out of the exception";
+}
+
 }  // namespace
