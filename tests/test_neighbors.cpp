@@ -159,28 +159,22 @@ TEST(MinimumImage, OneShiftByAnEdgeBelowOneAndAHalfEdges) {
   }
 }
 
-TYPED_TEST(NeighborListTest, SmallBoxWithOneBinPerAxis) {
-  using Space = TypeParam;
-  gs::SampleParams sp;
-  sp.particles = 12;
-  sp.solid_fraction = 0.3;
-  gs::State s = gs::make_granular_gas(sp);
+// 12 beads at solid fraction 0.3: a cell a few diameters wide, one bin per axis.
+template <class Space>
+struct SmallBox {
   gs::ParticleViews<Space> p;
-  p.upload(s.particles, false);
   gs::Cell cell;
-  cell.L = {s.cell.length[0], s.cell.length[1], s.cell.length[2]};
-  const double range = 1e-3;
-  gs::NeighborList<Space> list;
-  list.build(p.x, cell, range, 0.1 * range);
-  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
-  EXPECT_EQ(listed_pairs(list, p.size()), brute_force(hx, cell, list.cutoff));
-  // a cell shorter than twice the range is refused with a message
-  gs::Cell tiny = cell;
-  tiny.L.x = 1.5 * range;
-  EXPECT_THROW(list.build(p.x, tiny, range, 0.1 * range), gs::SimulationError);
-}
+  SmallBox() {
+    gs::SampleParams sp;
+    sp.particles = 12;
+    sp.solid_fraction = 0.3;
+    const gs::State s = gs::make_granular_gas(sp);
+    p.upload(s.particles, false);
+    cell.L = {s.cell.length[0], s.cell.length[1], s.cell.length[2]};
+  }
+};
 
-// Every profiling region the list opens is closed again, also when a build throws (ScopedRegion).
+// Kokkos Tools region callbacks counting the regions pushed and those still open.
 int g_pushes = 0, g_open_regions = 0;
 void on_push(const char*) {
   ++g_pushes;
@@ -199,21 +193,22 @@ struct RegionCounting {
   }
 };
 
-TYPED_TEST(NeighborListTest, ProfilingRegionsCloseWhenABuildThrows) {
+// One bin per axis; a cell too small for the range is refused with a message, and every profiling region the
+// builds open is closed again, also when a build throws (ScopedRegion).
+TYPED_TEST(NeighborListTest, SmallBoxWithOneBinPerAxis) {
   using Space = TypeParam;
-  gs::SampleParams sp;
-  sp.particles = 12;
-  gs::State s = gs::make_granular_gas(sp);
-  gs::ParticleViews<Space> p;
-  p.upload(s.particles, false);
-  gs::Cell cell;
-  cell.L = {s.cell.length[0], s.cell.length[1], s.cell.length[2]};
+  SmallBox<Space> box;
+  auto& p = box.p;
+  const gs::Cell cell = box.cell;
   const double range = 1e-3;
   gs::NeighborList<Space> list;
   const RegionCounting counting;
   list.build(p.x, cell, range, 0.1 * range);
   EXPECT_EQ(g_pushes, 1);
   EXPECT_EQ(g_open_regions, 0);
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), p.x);
+  EXPECT_EQ(listed_pairs(list, p.size()), brute_force(hx, cell, list.cutoff));
+  // a cell shorter than twice the range is refused with a message
   gs::Cell tiny = cell;
   tiny.L.x = 1.5 * range;
   EXPECT_THROW(list.build(p.x, tiny, range, 0.1 * range), gs::SimulationError);
