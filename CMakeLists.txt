@@ -134,8 +134,24 @@ target_compile_options(gs_app PRIVATE ${GS_WARN})
 target_link_libraries(gs_app PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
 gs_compile_on_host(gs_app)
 
+# ---- campaigns: many runs as child processes, on one machine or across MPI ranks (docs/campaign.md) ----
+find_package(MPI COMPONENTS C QUIET)
+option(GRAINSTATE_MPI "campaigns across MPI ranks (mpirun -n R grainstate campaign ...)" ${MPI_C_FOUND})
+add_library(gs_campaign
+  src/campaign/spec.cpp src/campaign/plan.cpp src/campaign/launch.cpp src/campaign/ledger.cpp
+  src/campaign/schedule_local.cpp src/campaign/schedule_mpi.cpp src/campaign/report.cpp src/campaign/cli.cpp)
+target_link_libraries(gs_campaign PUBLIC gs_app CLI11::CLI11)
+target_compile_definitions(gs_campaign PRIVATE GS_VIS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/vis")
+target_compile_options(gs_campaign PRIVATE ${GS_WARN})
+if(GRAINSTATE_MPI AND MPI_C_FOUND)
+  message(STATUS "grainstate: campaigns across MPI ranks (${MPI_C_LIBRARIES})")
+  target_link_libraries(gs_campaign PRIVATE MPI::MPI_C)
+  target_compile_definitions(gs_campaign PRIVATE GS_HAVE_MPI OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)  # the C API only
+endif()
+gs_compile_on_host(gs_campaign)
+
 add_executable(grainstate src/main.cpp)
-target_link_libraries(grainstate PRIVATE gs_app CLI11::CLI11)
+target_link_libraries(grainstate PRIVATE gs_app gs_campaign CLI11::CLI11)
 target_compile_options(grainstate PRIVATE ${GS_WARN})
 
 include(GNUInstallDirs)

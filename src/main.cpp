@@ -16,6 +16,7 @@
 #include <iostream>
 #include <optional>
 
+#include "campaign/cli.hpp"
 #include "grainstate/io.hpp"
 #include "grainstate/kernels/errors.hpp"
 #include "grainstate/probe.hpp"
@@ -122,12 +123,14 @@ int main(int argc, char** argv) {
   export_lammps->add_option("data", export_out, "LAMMPS data file to write")->required();
 
   auto* backends = app.add_subcommand("backends", "list the Kokkos backends this build can run");
+  const auto campaigns = gs::campaign::add_subcommands(app);  // campaign, report: no Kokkos in this process
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  if (campaigns->selected()) return campaigns->execute();
 
   // Kokkos takes its own arguments; we pass only the thread count.
   std::vector<std::string> kargs = {argv[0]};

@@ -1,0 +1,124 @@
+#include "campaign/cli.hpp"
+
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "campaign/ledger.hpp"
+#include "campaign/report.hpp"
+#include "campaign/schedule.hpp"
+
+#ifdef GS_HAVE_MPI
+#include <mpi.h>
+#endif
+
+namespace gs::campaign {
+namespace {
+
+// MPI for the lifetime of a campaign, and only when a launcher (mpirun, srun) started this process: a plain
+// `grainstate campaign` runs on this machine without touching MPI.
+class MpiSession {
+ public:
+  MpiSession() {
+#ifdef GS_HAVE_MPI
+    for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "PMI_RANK", "MPI_LOCALNRANKS"})
+      if (std::getenv(v)) active_ = true;
+    if (!active_) return;
+    MPI_Init(nullptr, nullptr);
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
+    MPI_Comm_size(MPI_COMM_WORLD, &size_);
+#endif
+  }
+  ~MpiSession() {
+#ifdef GS_HAVE_MPI
+    if (active_) MPI_Finalize();
+#endif
+  }
+  MpiSession(const MpiSession&) = delete;
+  MpiSession& operator=(const MpiSession&) = delete;
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+
+ private:
+  bool active_ = false;
+  int rank_ = 0, size_ = 1;
+};
+
+}  // namespace
+
+Subcommands::Subcommands(CLI::App& app) {
+  campaign_ = app.add_subcommand("campaign", "run a campaign of runs (docs/campaign.md), locally or under mpirun");
+  campaign_->add_option("file", file_, "campaign file (TOML)")->required();
+  campaign_->add_option("--out,-o", out_, "output folder: DIR/runs/NAME/, campaign.json, table.md, figures/")
+      ->required();
+  campaign_->add_option("--jobs,-j", jobs_, "runs at once on this machine (default: cores / threads)")
+      ->check(CLI::NonNegativeNumber);
+  campaign_->add_option("--threads", threads_, "threads per run")->check(CLI::PositiveNumber)->capture_default_str();
+  campaign_->add_flag("--quiet,-q", quiet_, "no progress lines");
+  report_ = app.add_subcommand("report", "rebuild a campaign's table.md, table.csv and figures from its runs");
+  report_->add_option("dir", report_dir_, "the campaign's output folder")->required();
+}
+
+bool Subcommands::selected() const { return campaign_->parsed() || report_->parsed(); }
+
+int Subcommands::execute() const {
+  try {
+    return campaign_->parsed() ? campaign() : report();
+  } catch (const CampaignError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 3;
+  }
+}
+
+int Subcommands::report() const {
+  write_reports(report_dir_, false);
+  return 0;
+}
+
+int Subcommands::campaign() const {
+  MpiSession mpi;
+  if (mpi.rank() > 0) {
+    run_mpi_worker(mpi.rank());
+    return 0;
+  }
+  Plan plan;
+  try {
+    plan = make_plan(parse_campaign(file_), out_);
+  } catch (const CampaignError&) {
+    if (mpi.size() > 1) run_mpi_master(nullptr, threads_, mpi.size());
+    throw;
+  }
+  std::filesystem::create_directories(plan.out);
+  Ledger ledger(plan, !quiet_);
+  const int skipped = ledger.mark_complete_runs();
+  const int jobs = jobs_ > 0 ? jobs_ : std::max(1, static_cast<int>(usable_cpus().size()) / threads_);
+  if (!quiet_)
+    fmt::print(stderr, "[campaign] {}: {} runs, {} complete already; {}\n", plan.spec.name, plan.runs.size(), skipped,
+               mpi.size() > 1 ? fmt::format("{} MPI ranks run them", mpi.size() - 1)
+                              : fmt::format("{} at once, {} threads each", jobs, threads_));
+  ledger.write();
+  if (mpi.size() > 1) {
+    run_mpi_master(&ledger, threads_, mpi.size());
+  } else {
+    run_local(ledger, {jobs, threads_});
+  }
+  ledger.progress();
+  write_reports(plan.out, quiet_);
+  return ledger.any_failed() ? 2 : 0;
+}
+
+std::unique_ptr<Subcommands> add_subcommands(CLI::App& app) { return std::make_unique<Subcommands>(app); }
+
+bool built_with_mpi() {
+#ifdef GS_HAVE_MPI
+  return true;
+#else
+  return false;
+#endif
+}
+
+}  // namespace gs::campaign

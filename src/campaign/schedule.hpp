@@ -1,0 +1,24 @@
+#pragma once
+// Schedulers: on this machine (J child processes at once, T threads each, each pinned to its own cores),
+// or across MPI ranks (rank 0 hands out runs as their sources finish; every other rank runs one at a time).
+#include "campaign/ledger.hpp"
+
+namespace gs::campaign {
+
+struct Resources {
+  int jobs = 1;     // runs at once on this machine
+  int threads = 1;  // threads per run
+};
+
+// The CPUs this process may run on (sched_getaffinity), in order.
+std::vector<int> usable_cpus();
+
+// Runs every pending run of `ledger`, `res.jobs` at once, until none is left.
+void run_local(Ledger& ledger, const Resources& res);
+
+// MPI, rank 0: serves work requests until every run is settled, then stops the workers. A null ledger only
+// stops them (a campaign that failed validation). Rank > 0: asks for runs and runs them until stopped.
+void run_mpi_master(Ledger* ledger, int threads, int ranks);
+void run_mpi_worker(int rank);
+
+}  // namespace gs::campaign

@@ -1,0 +1,80 @@
+#include <sched.h>
+#include <sys/wait.h>
+
+#include <cerrno>
+#include <map>
+
+#include "campaign/schedule.hpp"
+
+namespace gs::campaign {
+namespace {
+
+// OpenMP places for job slot `slot`: `threads` CPUs of its own (wrapping round when jobs x threads exceeds
+// the CPUs), so that runs side by side never share a core while there are enough.
+std::vector<std::string> slot_environment(int slot, int threads, const std::vector<int>& cpus) {
+  std::string places;
+  for (int t = 0; t < threads; ++t) {
+    const int cpu = cpus[static_cast<std::size_t>(slot * threads + t) % cpus.size()];
+    places += (t ? ",{" : "{") + std::to_string(cpu) + "}";
+  }
+  return {"OMP_PLACES=" + places, "OMP_PROC_BIND=close"};
+}
+
+struct Child {
+  int run;
+  int slot;
+  LaunchSpec spec;
+  double t0;
+};
+
+}  // namespace
+
+std::vector<int> usable_cpus() {
+  cpu_set_t set;
+  std::vector<int> cpus;
+  if (sched_getaffinity(0, sizeof set, &set) == 0)
+    for (int c = 0; c < CPU_SETSIZE; ++c)
+      if (CPU_ISSET(c, &set)) cpus.push_back(c);
+  if (cpus.empty()) cpus.push_back(0);
+  return cpus;
+}
+
+void run_local(Ledger& ledger, const Resources& res) {
+  const auto cpus = usable_cpus();
+  const std::string exe = self_exe();
+  std::map<pid_t, Child> running;
+  std::vector<bool> busy(static_cast<std::size_t>(res.jobs), false);
+  for (;;) {
+    while (static_cast<int>(running.size()) < res.jobs) {
+      const int k = ledger.next_ready();
+      if (k < 0) break;
+      int slot = 0;
+      while (busy[slot]) ++slot;
+      Child c{k, slot, prepare_launch(ledger.plan().runs[k], exe, res.threads,
+                                      slot_environment(slot, res.threads, cpus)), now_seconds()};
+      ledger.started(k, "local");
+      try {
+        const pid_t pid = spawn_run(c.spec);
+        busy[slot] = true;
+        running.emplace(pid, std::move(c));
+      } catch (const std::exception& e) {
+        ledger.finished(k, Outcome{3, e.what(), 0});
+      }
+    }
+    if (running.empty()) break;  // nothing runs and nothing is ready: every run is settled
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, 0);
+    if (pid < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    const Child c = std::move(it->second);
+    running.erase(it);
+    busy[c.slot] = false;
+    ledger.finished(c.run, outcome_of(status, c.spec, now_seconds() - c.t0));
+  }
+}
+
+}  // namespace gs::campaign

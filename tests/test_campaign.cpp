@@ -1,0 +1,285 @@
+// Campaigns: the same summaries as single runs (locally with --jobs, and under mpirun), dependencies run after
+// their sources, an interrupted campaign completes only what is missing, aggregation, bad campaign files.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "campaign/cli.hpp"
+#include "campaign/report.hpp"
+#include "testing_paths.hpp"
+#include "testing_samples.hpp"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const std::string kScenes = std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/";
+
+// Three procedure-A preparations of 150 beads and a two-pressure sweep from the first: four runs, one
+// depending on another. Short budgets: the runs end unequilibrated, which is all the comparisons need.
+std::string small_campaign() {
+  return "name = \"small\"\n"
+         "[[runs]]\nname = \"A\"\nletter = \"A\"\nscene = \"" + kScenes + "procedure_A.toml\"\n"
+         "set = [\"sample.particles=150\", \"stages.0.max_steps=2000\", \"output.progress_seconds=0\"]\n"
+         "[runs.matrix]\n\"sample.seed\" = [1, 2, 3]\n"
+         "[[runs]]\nname = \"sweep\"\nfrom = \"A_seed1\"\nplot = \"sweep\"\nscene = \"" + kScenes + "sweep.toml\"\n"
+         "set = [\"stages.0.pressure=[1e4, 1e5]\", \"stages.0.max_steps=1000\"]\n";
+}
+const char* kRuns[] = {"A_seed1", "A_seed2", "A_seed3", "sweep_seed1"};
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+struct CliResult {
+  int code;
+  std::string err;
+};
+// The CLI with `args` (after optional `prefix`, e.g. mpirun), stderr captured.
+CliResult cli(const std::string& args, const std::string& prefix = "") {
+  const fs::path errf = gs::testing::scratch_path("gs_campaign_err.txt");
+  const std::string cmd = prefix + std::string(GRAINSTATE_CLI) + " " + args + " > /dev/null 2> " + errf.string();
+  const int rc = std::system(cmd.c_str());
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, read_text(errf)};
+}
+
+// A summary without the keys that measure the machine rather than the run (at any depth).
+json comparable(json j) {
+  if (j.is_object()) {
+    for (const char* k : {"wall_seconds", "particle_steps_per_second", "neighbor_seconds"}) j.erase(k);
+    for (auto& [k, v] : j.items()) v = comparable(v);
+  } else if (j.is_array()) {
+    for (auto& v : j) v = comparable(v);
+  }
+  return j;
+}
+json summary(const fs::path& run_dir) { return comparable(json::parse(read_text(run_dir / "summary.json"))); }
+
+// The runs listed in DIR/campaign.json, by name.
+std::map<std::string, json> runs_of(const fs::path& campaign_dir) {
+  const json c = json::parse(read_text(campaign_dir / "campaign.json"));
+  std::map<std::string, json> runs;
+  for (const auto& run : c.at("runs")) runs[run.at("name").get<std::string>()] = run;
+  return runs;
+}
+
+// Made once per test process: the campaign file, the four runs one by one with `grainstate run`, and the
+// campaign with --jobs 2.
+struct Reference {
+  fs::path root, file, singles, local;
+  Reference() {
+    root = gs::testing::scratch_path("gs_campaign_ref");
+    fs::remove_all(root);
+    fs::create_directories(root);
+    file = root / "small.toml";
+    std::ofstream(file) << small_campaign();
+    singles = root / "singles";
+    const std::string a = kScenes + "procedure_A.toml --threads 1 --quiet --set sample.particles=150 "
+                          "stages.0.max_steps=2000 output.progress_seconds=0 sample.seed=";
+    for (int seed = 1; seed <= 3; ++seed)
+      EXPECT_EQ(cli("run " + a + std::to_string(seed) + " --out " + (singles / kRuns[seed - 1]).string()).code, 0);
+    // --out before --set: --set takes every argument after it
+    EXPECT_EQ(cli("run " + kScenes + "sweep.toml --out " + (singles / "sweep_seed1").string() +
+                  " --threads 1 --quiet --set 'stages.0.pressure=[1e4, 1e5]' stages.0.max_steps=1000 sample.from=" +
+                  (singles / "A_seed1" / "state.h5").string())
+                  .code,
+              0);
+    local = root / "local";
+    const auto r = cli("campaign " + file.string() + " --out " + local.string() + " --jobs 2 --threads 1 --quiet");
+    EXPECT_EQ(r.code, 0) << r.err;
+  }
+  ~Reference() { fs::remove_all(root); }
+};
+const Reference& reference() {
+  static const Reference r;
+  return r;
+}
+
+void expect_summaries_match_singles(const fs::path& campaign_dir) {
+  for (const char* name : kRuns)
+    EXPECT_EQ(summary(campaign_dir / "runs" / name), summary(reference().singles / name)) << name;
+}
+
+TEST(Campaign, JobsGiveTheSummariesOfSingleRuns) {
+  expect_summaries_match_singles(reference().local);
+  const auto runs = runs_of(reference().local);
+  ASSERT_EQ(runs.size(), 4u);
+  for (const auto& [name, r] : runs) EXPECT_EQ(r.at("state"), "done") << name;
+  EXPECT_TRUE(fs::exists(reference().local / "table.md"));
+  EXPECT_TRUE(fs::exists(reference().local / "table.csv"));
+}
+
+TEST(Campaign, MpiRanksGiveTheSummariesOfSingleRunsAndRespectDependencies) {
+  if (!gs::campaign::built_with_mpi()) GTEST_SKIP() << "this grainstate was built without MPI";
+  if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "no mpirun on the PATH";
+  const fs::path out = reference().root / "mpi";
+  const auto r = cli("campaign " + reference().file.string() + " --out " + out.string() + " --threads 1 --quiet",
+                     "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
+                     "mpirun -n 3 --oversubscribe ");
+  ASSERT_EQ(r.code, 0) << r.err;
+  expect_summaries_match_singles(out);
+  auto runs = runs_of(out);
+  EXPECT_GE(runs["sweep_seed1"]["started"].get<double>(), runs["A_seed1"]["finished"].get<double>());
+  EXPECT_NE(runs["A_seed1"]["host"], "local");
+  EXPECT_EQ(read_text(out / "table.md"), read_text(reference().local / "table.md"));
+}
+
+bool complete_json(const fs::path& p) {
+  return fs::exists(p) && !json::parse(read_text(p), nullptr, false).is_discarded();
+}
+
+TEST(Campaign, KilledAndRestartedCompletesOnlyWhatIsMissing) {
+  const fs::path out = reference().root / "killed";
+  const pid_t pid = fork();
+  if (pid == 0) {
+    setpgid(0, 0);
+    execl(GRAINSTATE_CLI, GRAINSTATE_CLI, "campaign", reference().file.c_str(), "--out", out.c_str(), "--jobs", "1",
+          "--threads", "1", "--quiet", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  setpgid(pid, pid);
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!complete_json(out / "runs" / "A_seed1" / "summary.json") &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  kill(-pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  std::map<std::string, fs::file_time_type> finished;
+  for (const char* name : kRuns) {
+    const fs::path s = out / "runs" / name / "summary.json";
+    if (complete_json(s)) finished[name] = fs::last_write_time(s);
+  }
+  ASSERT_TRUE(finished.count("A_seed1"));
+  EXPECT_LT(finished.size(), 4u) << "the campaign ended before it was killed";
+
+  const auto r = cli("campaign " + reference().file.string() + " --out " + out.string() + " --jobs 1 --threads 1 --quiet");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const auto& [name, mtime] : finished) EXPECT_EQ(fs::last_write_time(out / "runs" / name / "summary.json"), mtime) << name;
+  auto runs = runs_of(out);
+  for (const char* name : kRuns) EXPECT_EQ(runs[name]["state"], finished.count(name) ? "skipped" : "done") << name;
+  EXPECT_EQ(read_text(out / "table.md"), read_text(reference().local / "table.md"));
+  EXPECT_EQ(read_text(out / "table.csv"), read_text(reference().local / "table.csv"));
+  expect_summaries_match_singles(out);
+}
+
+// Ten beads: the cell falls below twice the interaction range, the run stops with exit code 2. The others go
+// on; the run that starts from the failed one is not run.
+TEST(Campaign, AFailedRunIsRecordedAndDoesNotStopTheOthers) {
+  const fs::path dir = gs::testing::scratch_path("gs_campaign_fail");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::ofstream(dir / "c.toml") << "[[runs]]\nname = \"tiny\"\nscene = \"" + kScenes + "procedure_A.toml\"\n"
+                                   "set = [\"sample.particles=10\"]\n"
+                                   "[[runs]]\nname = \"after\"\nfrom = \"tiny\"\nscene = \"" + kScenes + "sweep.toml\"\n"
+                                   "[[runs]]\nname = \"ok\"\nscene = \"" + kScenes + "procedure_A.toml\"\n"
+                                   "set = [\"sample.particles=100\", \"stages.0.max_steps=500\"]\n";
+  const auto r = cli("campaign " + (dir / "c.toml").string() + " --out " + (dir / "out").string() + " --quiet");
+  EXPECT_EQ(r.code, 2) << r.err;
+  auto runs = runs_of(dir / "out");
+  EXPECT_EQ(runs["tiny"]["state"], "failed");
+  EXPECT_EQ(runs["tiny"]["exit_code"], 2);
+  EXPECT_NE(runs["tiny"]["message"].get<std::string>().find("twice the interaction range"), std::string::npos)
+      << runs["tiny"]["message"];
+  EXPECT_EQ(runs["after"]["state"], "failed");
+  EXPECT_NE(runs["after"]["message"].get<std::string>().find("tiny"), std::string::npos);
+  EXPECT_EQ(runs["ok"]["state"], "done");
+  fs::remove_all(dir);
+}
+
+TEST(Campaign, MeanAndSampleStandardDeviation) {
+  const auto s = gs::campaign::mean_sd({1, 2, 3, 4});
+  EXPECT_EQ(s.n, 4);
+  EXPECT_DOUBLE_EQ(s.mean, 2.5);
+  EXPECT_DOUBLE_EQ(s.sd, std::sqrt(5.0 / 3.0));
+  const auto one = gs::campaign::mean_sd({0.637});
+  EXPECT_EQ(one.n, 1);
+  EXPECT_DOUBLE_EQ(one.mean, 0.637);
+  EXPECT_TRUE(std::isnan(one.sd));
+  EXPECT_EQ(gs::campaign::mean_sd({}).n, 0);
+}
+
+// Rows per group and per value of the matrix keys not averaged over; runs without a summary left out.
+TEST(Campaign, AggregationOverSeedsSplitBySize) {
+  const json campaign = {
+      {"report", {{"keys", {"phi", "z_star"}}, {"over", {"sample.seed"}}}},
+      {"groups", {{{"name", "A"}, {"letter", "A"}, {"table", true}}, {{"name", "sw"}, {"letter", ""}, {"table", false}}}},
+      {"runs",
+       {{{"name", "a1"}, {"group", "A"}, {"coords", {{"sample.seed", "1"}, {"sample.particles", "100"}}}},
+        {{"name", "a2"}, {"group", "A"}, {"coords", {{"sample.seed", "2"}, {"sample.particles", "100"}}}},
+        {{"name", "a3"}, {"group", "A"}, {"coords", {{"sample.seed", "3"}, {"sample.particles", "100"}}}},
+        {{"name", "b1"}, {"group", "A"}, {"coords", {{"sample.seed", "1"}, {"sample.particles", "200"}}}},
+        {{"name", "s1"}, {"group", "sw"}, {"coords", {{"sample.seed", "1"}}}}}}};
+  const std::map<std::string, json> summaries = {{"a1", {{"phi", 0.630}, {"z_star", 6.0}}},
+                                                 {"a2", {{"phi", 0.640}, {"z_star", 6.2}}},
+                                                 {"b1", {{"phi", 0.620}, {"z_star", 5.0}}},
+                                                 {"s1", {{"phi", 0.7}, {"z_star", 7.0}}}};
+  const auto rows = gs::campaign::aggregate(campaign, summaries);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].label, "A (sample.particles = 100)");
+  EXPECT_EQ(rows[0].runs, 2);
+  EXPECT_DOUBLE_EQ(rows[0].stats.at("phi").mean, 0.635);
+  EXPECT_NEAR(rows[0].stats.at("phi").sd, std::sqrt(2 * 0.005 * 0.005), 1e-15);
+  EXPECT_NEAR(rows[0].stats.at("z_star").sd, std::sqrt(2 * 0.1 * 0.1), 1e-14);
+  EXPECT_EQ(rows[1].label, "A (sample.particles = 200)");
+  EXPECT_EQ(rows[1].runs, 1);
+  const auto md = gs::campaign::table_markdown(rows, {"phi", "z_star"});
+  EXPECT_NE(md.find("0.6350 ± 0.0071"), std::string::npos) << md;
+  EXPECT_NE(md.find("0.637 ± 0.002"), std::string::npos) << md;  // the letter's A beside it
+}
+
+// ---- bad campaign files: an error naming the key or run, exit 1, nothing written -------------------------
+class BadCampaign : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = gs::testing::scratch_path("gs_campaign_bad");
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  // Runs a campaign file made of `text`; expects exit 1, `needle` in the message, no output folder.
+  void expect_error(const std::string& text, const std::string& needle) {
+    std::ofstream(dir_ / "c.toml") << text;
+    const auto r = cli("campaign " + (dir_ / "c.toml").string() + " --out " + (dir_ / "out").string());
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir_ / "out"));
+  }
+  static std::string group(const std::string& name, const std::string& extra = "") {
+    return "[[runs]]\nname = \"" + name + "\"\nscene = \"" + kScenes + "procedure_A.toml\"\n" + extra;
+  }
+  fs::path dir_;
+};
+
+TEST_F(BadCampaign, UnknownKey) { expect_error(group("A", "sede = 3\n"), "sede"); }
+TEST_F(BadCampaign, UnknownTopLevelKey) { expect_error("jobs = 3\n" + group("A"), "jobs"); }
+TEST_F(BadCampaign, UnknownDependency) { expect_error(group("A") + group("S", "from = \"B\"\n"), "'B'"); }
+TEST_F(BadCampaign, Cycle) {
+  expect_error(group("A", "from = \"S\"\n") + group("S", "from = \"A\"\n"), "cycle");
+}
+TEST_F(BadCampaign, BadOverrideNamesTheRunAndKey) {
+  expect_error(group("A", "[runs.matrix]\n\"sample.particels\" = [100, 200]\n"), "sample.particels");
+  const auto err = cli("campaign " + (dir_ / "c.toml").string() + " --out " + (dir_ / "out").string()).err;
+  EXPECT_NE(err.find("A_particels100"), std::string::npos) << err;
+}
+TEST_F(BadCampaign, BadValueInASetOfOneRun) {
+  expect_error(group("A") + group("B", "set = [\"stages.0.pressure=-1\"]\n"), "stages.0.pressure");
+}
+TEST_F(BadCampaign, MissingScene) {
+  expect_error("[[runs]]\nname = \"A\"\nscene = \"nope.toml\"\n", "nope.toml");
+}
+
+}  // namespace

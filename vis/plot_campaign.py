@@ -1,0 +1,95 @@
+#!/usr/bin/python3
+"""Figures of a campaign (grainstate campaign / grainstate report; docs/campaign.md):
+
+    /usr/bin/python3 vis/plot_campaign.py DIR
+
+DIR/figures/sweeps.png: Phi and z* against P (log axis) for the runs of groups with plot = "sweep", one line
+per run, from the stages listed in DIR/runs/NAME/summary.json. DIR/figures/triaxial.png: eps_3 and Phi
+against sigma_3 / sigma_1 for the runs of groups with plot = "triaxial" (DIR/runs/NAME/triaxial.csv).
+Runs that have not finished are left out. Uses Debian's python3-matplotlib; exits 3 when it is missing.
+"""
+import csv
+import json
+import os
+import sys
+
+try:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+except ImportError:
+    print("matplotlib is not installed (Debian: apt-get install python3-matplotlib)")
+    sys.exit(3)
+
+
+def finished_runs(campaign, plot):
+    groups = {g["name"] for g in campaign["groups"] if g.get("plot") == plot}
+    return [r for r in campaign["runs"] if r["group"] in groups and r["state"] in ("done", "skipped")]
+
+
+def sweep_points(run_dir):
+    with open(os.path.join(run_dir, "summary.json")) as f:
+        stages = json.load(f).get("stages", [])
+    pts = [(s["pressure"], s["phi"], s["z_star"]) for s in stages if "pressure" in s and "phi" in s]
+    return sorted(pts)
+
+
+def plot_sweeps(out, runs):
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for r in runs:
+        pts = sweep_points(os.path.join(out, r["dir"]))
+        if not pts:
+            continue
+        p, phi, z = zip(*pts)
+        a1.plot(p, phi, "o-", label=r["name"])
+        a2.plot(p, z, "o-", label=r["name"])
+    for a, y in ((a1, "Φ"), (a2, "z*")):
+        a.set_xscale("log")
+        a.set_xlabel("P (Pa)")
+        a.set_ylabel(y)
+        a.grid(True, alpha=0.3)
+    a1.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "figures", "sweeps.png"), dpi=120)
+    plt.close(fig)
+
+
+def plot_triaxial(out, runs):
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for r in runs:
+        path = os.path.join(out, r["dir"], "triaxial.csv")
+        if not os.path.exists(path):
+            continue
+        with open(path) as f:
+            rows = list(csv.DictReader(f))
+        ratio = [float(x["s3_over_s1"]) for x in rows]
+        a1.plot(ratio, [float(x["eps3"]) for x in rows], "o-", label=r["name"])
+        a2.plot(ratio, [float(x["phi"]) for x in rows], "o-", label=r["name"])
+    for a, y in ((a1, "ε₃"), (a2, "Φ")):
+        a.set_xlabel("σ₃ / σ₁")
+        a.set_ylabel(y)
+        a.grid(True, alpha=0.3)
+    a1.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "figures", "triaxial.png"), dpi=120)
+    plt.close(fig)
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit("usage: plot_campaign.py DIR")
+    out = sys.argv[1]
+    with open(os.path.join(out, "campaign.json")) as f:
+        campaign = json.load(f)
+    os.makedirs(os.path.join(out, "figures"), exist_ok=True)
+    sweeps, triaxial = finished_runs(campaign, "sweep"), finished_runs(campaign, "triaxial")
+    if sweeps:
+        plot_sweeps(out, sweeps)
+    if triaxial:
+        plot_triaxial(out, triaxial)
+    print("figures: %d sweep runs, %d triaxial runs" % (len(sweeps), len(triaxial)))
+
+
+if __name__ == "__main__":
+    main()
