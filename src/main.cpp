@@ -4,6 +4,7 @@
 //   grainstate moduli STATE.h5 [--tangential auto|on|off] [--prestress] [--sliding stick|free] [--probe]
 //   grainstate export-lammps STATE.h5 OUT.data
 //   grainstate backends
+//   grainstate campaign CAMPAIGN.toml --out DIR [--jobs J] [--threads T] / grainstate report DIR (docs/campaign.md)
 // Exit codes: 0 success, 1 bad input (scene, options, files), 2 the run failed (blow-up, a cell squeezed below
 // twice the interaction range), 3 internal error.
 #include <CLI/CLI.hpp>

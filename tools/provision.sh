@@ -18,7 +18,7 @@ PKGS=(build-essential cmake ninja-build pkg-config
       libgtest-dev libgmock-dev libbenchmark-dev
       libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
       python3-matplotlib python3-h5py python3-numpy
-      lammps openmpi-bin)
+      lammps openmpi-bin libopenmpi-dev)
 
 missing_pkgs() {
   local p

@@ -28,6 +28,19 @@ def finished_runs(campaign, plot):
     return [r for r in campaign["runs"] if r["group"] in groups and r["state"] in ("done", "skipped")]
 
 
+def finish(fig, axes, xlabel, ylabels, path, log_x=False):
+    for a, y in zip(axes, ylabels):
+        if log_x:
+            a.set_xscale("log")
+        a.set_xlabel(xlabel)
+        a.set_ylabel(y)
+        a.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def sweep_points(run_dir):
     with open(os.path.join(run_dir, "summary.json")) as f:
         stages = json.load(f).get("stages", [])
@@ -44,15 +57,7 @@ def plot_sweeps(out, runs):
         p, phi, z = zip(*pts)
         a1.plot(p, phi, "o-", label=r["name"])
         a2.plot(p, z, "o-", label=r["name"])
-    for a, y in ((a1, "Φ"), (a2, "z*")):
-        a.set_xscale("log")
-        a.set_xlabel("P (Pa)")
-        a.set_ylabel(y)
-        a.grid(True, alpha=0.3)
-    a1.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "figures", "sweeps.png"), dpi=120)
-    plt.close(fig)
+    finish(fig, (a1, a2), "P (Pa)", ("Φ", "z*"), os.path.join(out, "figures", "sweeps.png"), log_x=True)
 
 
 def plot_triaxial(out, runs):
@@ -66,14 +71,7 @@ def plot_triaxial(out, runs):
         ratio = [float(x["s3_over_s1"]) for x in rows]
         a1.plot(ratio, [float(x["eps3"]) for x in rows], "o-", label=r["name"])
         a2.plot(ratio, [float(x["phi"]) for x in rows], "o-", label=r["name"])
-    for a, y in ((a1, "ε₃"), (a2, "Φ")):
-        a.set_xlabel("σ₃ / σ₁")
-        a.set_ylabel(y)
-        a.grid(True, alpha=0.3)
-    a1.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "figures", "triaxial.png"), dpi=120)
-    plt.close(fig)
+    finish(fig, (a1, a2), "σ₃ / σ₁", ("ε₃", "Φ"), os.path.join(out, "figures", "triaxial.png"))
 
 
 def main():

@@ -56,6 +56,7 @@ Subcommands::Subcommands(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   campaign_->add_option("--threads", threads_, "threads per run")->check(CLI::PositiveNumber)->capture_default_str();
   campaign_->add_flag("--quiet,-q", quiet_, "no progress lines");
+  campaign_->add_flag("--dry-run,-n", dry_run_, "validate, list the runs and what they start from; write nothing");
   report_ = app.add_subcommand("report", "rebuild a campaign's table.md, table.csv and figures from its runs");
   report_->add_option("dir", report_dir_, "the campaign's output folder")->required();
 }
@@ -92,6 +93,11 @@ int Subcommands::campaign() const {
     if (mpi.size() > 1) run_mpi_master(nullptr, threads_, mpi.size());
     throw;
   }
+  if (dry_run_) {
+    for (const auto& r : plan.runs)
+      fmt::print("{}  {}{}\n", r.name, r.scene, r.source < 0 ? "" : "  (from " + plan.runs[r.source].name + ")");
+    return 0;
+  }
   std::filesystem::create_directories(plan.out);
   Ledger ledger(plan, !quiet_);
   const int skipped = ledger.mark_complete_runs();
@@ -99,8 +105,9 @@ int Subcommands::campaign() const {
   if (!quiet_)
     fmt::print(stderr, "[campaign] {}: {} runs, {} complete already; {}\n", plan.spec.name, plan.runs.size(), skipped,
                mpi.size() > 1 ? fmt::format("{} MPI ranks run them", mpi.size() - 1)
-                              : fmt::format("{} at once, {} threads each", jobs, threads_));
+                              : fmt::format("{} at once, {} thread(s) each", jobs, threads_));
   ledger.write();
+  ledger.set_capacity(mpi.size() > 1 ? mpi.size() - 1 : jobs);
   if (mpi.size() > 1) {
     run_mpi_master(&ledger, threads_, mpi.size());
   } else {

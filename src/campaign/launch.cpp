@@ -138,7 +138,8 @@ Outcome run_to_end(const LaunchSpec& s) {
   return outcome_of(status, s, now_seconds() - t0);
 }
 
-std::string self_exe() { return fs::read_symlink("/proc/self/exe").string(); }
+// The running binary itself, even when its file has been replaced since (a rebuild during a campaign).
+std::string self_exe() { return "/proc/self/exe"; }
 
 double now_seconds() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();

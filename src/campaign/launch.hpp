@@ -36,7 +36,7 @@ pid_t spawn_run(const LaunchSpec& s);                            // throws std::
 Outcome outcome_of(int wait_status, const LaunchSpec& s, double wall_seconds);
 Outcome run_to_end(const LaunchSpec& s);                         // spawn and wait
 
-std::string self_exe();                                          // /proc/self/exe resolved
+std::string self_exe();                                          // "/proc/self/exe"
 double now_seconds();                                            // wall clock, seconds since the epoch
 
 }  // namespace gs::campaign

@@ -133,9 +133,8 @@ void Ledger::progress() const {
   const double elapsed = now_seconds() - t0_;
   std::string estimate = "";
   if (timed > 0 && running + left > 0) {
-    const double per_run = busy / timed;
-    const double parallel = std::max(1, running);
-    estimate = fmt::format(", ~{:.0f} s left", per_run * (left + 0.5 * running) / parallel);
+    const double per_run = busy / timed;  // runs still running are counted as half done
+    estimate = fmt::format(", ~{:.0f} s left", per_run * (left + 0.5 * running) / std::max(1, capacity_));
   }
   fmt::print(stderr, "[campaign] {} done, {} running, {} left, {} failed; {:.0f} s elapsed{}\n", done, running, left,
              failed, elapsed, estimate);

@@ -42,6 +42,7 @@ class Ledger {
   void started(int k, const std::string& host);
   void finished(int k, const Outcome& o);
 
+  void set_capacity(int runs_at_once) { capacity_ = runs_at_once; }  // for the estimate of the time left
   void write() const;     // OUT/campaign.json
   void progress() const;  // one line on stderr (when enabled)
 
@@ -51,6 +52,7 @@ class Ledger {
   std::vector<RunRecord> records_;
   bool progress_;
   double t0_;
+  int capacity_ = 1;
 };
 
 }  // namespace gs::campaign

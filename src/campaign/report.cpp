@@ -45,6 +45,12 @@ std::string heading(const std::string& key) {
   if (key == "rattler_fraction") return "x₀";
   return key;
 }
+// Two significant digits in fixed notation (0.000048, 0.0018, 0.21, 12).
+std::string two_digits(double x) {
+  if (!(x > 0)) return fmt::format("{:g}", x);
+  const int decimals = std::max(0, 1 - static_cast<int>(std::floor(std::log10(x))));
+  return fmt::format("{:.{}f}", x, decimals);
+}
 std::string format_stat(const std::string& key, const Stat& s) {
   if (s.n == 0) return "–";
   const bool pct = key == "rattler_fraction";
@@ -53,7 +59,7 @@ std::string format_stat(const std::string& key, const Stat& s) {
   const std::string f = key == "phi" ? "{:.4f}" : key == "z_star" ? "{:.3f}" : pct ? "{:.2f}" : "{:.6g}";
   const std::string mean = fmt::format(fmt::runtime(f), k * s.mean);
   if (s.n < 2) return mean + unit;
-  return mean + " ± " + fmt::format(fmt::runtime(pct ? "{:.2f}" : "{:.2g}"), k * s.sd) + unit;
+  return mean + " ± " + two_digits(k * s.sd) + unit;
 }
 std::string format_letter(const std::string& procedure, const std::string& key) {
   const Stat* s = letter_value(procedure, key);
