@@ -113,7 +113,6 @@ int Subcommands::campaign() const {
   } else {
     run_local(ledger, {jobs, threads_});
   }
-  ledger.progress();
   write_reports(plan.out, quiet_);
   return ledger.any_failed() ? 2 : 0;
 }

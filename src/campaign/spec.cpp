@@ -100,13 +100,12 @@ std::vector<MatrixAxis> parse_matrix(const toml::node* n, Keys& k, const std::st
 }
 
 GroupSpec parse_group(const toml::table& t, std::size_t index, const std::string& origin, const fs::path& base) {
-  Keys k(t, "", fmt::format("{}: runs[{}]", origin, index));
   GroupSpec g;
-  g.name = k.string("name", true);
-  static const std::regex kName("[A-Za-z0-9][A-Za-z0-9_.-]*");
-  if (!std::regex_match(g.name, kName)) k.fail("name", "must be letters, digits, '_', '.', '-'");
-  Keys kg(t, "", fmt::format("{}: runs '{}'", origin, g.name));
+  g.name = Keys(t, "", fmt::format("{}: runs[{}]", origin, index)).string("name", true);
+  Keys kg(t, "", fmt::format("{}: runs '{}'", origin, g.name));  // errors name the group from here on
   kg.take("name");
+  static const std::regex kName("[A-Za-z0-9][A-Za-z0-9_.-]*");
+  if (!std::regex_match(g.name, kName)) kg.fail("name", "must be letters, digits, '_', '.', '-'");
   const std::string scene = kg.string("scene", true);
   g.scene = fs::absolute(base / scene).lexically_normal().string();
   g.set = kg.strings("set");
