@@ -21,13 +21,18 @@ namespace {
 class MpiSession {
  public:
   MpiSession() {
-#ifdef GS_HAVE_MPI
+    bool launched = false;
     for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "PMI_RANK", "MPI_LOCALNRANKS"})
-      if (std::getenv(v)) active_ = true;
-    if (!active_) return;
+      if (std::getenv(v)) launched = true;
+#ifdef GS_HAVE_MPI
+    if (!launched) return;
+    active_ = true;
     MPI_Init(nullptr, nullptr);
     MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
     MPI_Comm_size(MPI_COMM_WORLD, &size_);
+#else
+    // every rank would run the whole campaign into the same folder
+    if (launched) throw CampaignError("this grainstate was built without MPI: run the campaign without mpirun/srun");
 #endif
   }
   ~MpiSession() {
