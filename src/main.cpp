@@ -4,6 +4,7 @@
 //   grainstate moduli STATE.h5 [--tangential auto|on|off] [--prestress] [--sliding stick|free] [--probe]
 //   grainstate export-lammps STATE.h5 OUT.data
 //   grainstate backends
+//   grainstate campaign CAMPAIGN.toml --out DIR [--jobs J] [--threads T] / grainstate report DIR (docs/campaign.md)
 // Exit codes: 0 success, 1 bad input (scene, options, files), 2 the run failed (blow-up, a cell squeezed below
 // twice the interaction range), 3 internal error.
 #include <CLI/CLI.hpp>
@@ -16,6 +17,7 @@
 #include <iostream>
 #include <optional>
 
+#include "campaign/cli.hpp"
 #include "grainstate/io.hpp"
 #include "grainstate/kernels/errors.hpp"
 #include "grainstate/probe.hpp"
@@ -236,12 +238,15 @@ int main(int argc, char** argv) {
   auto* moduli = add_moduli(app, moduli_args);
   auto* export_lammps = add_export(app, export_args);
   auto* backends = app.add_subcommand("backends", "list the Kokkos backends this build can run");
+  const auto campaigns = gs::campaign::add_subcommands(app);  // campaign, report: no Kokkos in this process
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  if (campaigns->selected()) return campaigns->execute();
+
   std::vector<std::string> kargs = {argv[0]};
   std::optional<Kokkos::ScopeGuard> kokkos;
   if (!start_kokkos(kokkos, kargs, threads)) return 1;
