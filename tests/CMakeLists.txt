@@ -15,6 +15,7 @@ add_executable(grainstate_tests
   test_cell_control.cpp
   test_checkpoint_file.cpp
   test_campaign.cpp
+  test_hostile_input.cpp
   testing_samples.cpp)
 target_link_libraries(grainstate_tests PRIVATE gs_app gs_campaign GTest::gtest ${HDF5_C_LIBRARIES})
 gs_compile_on_host(grainstate_tests DEVICE test_main.cpp test_contact_law.cpp test_friction.cpp test_neighbors.cpp

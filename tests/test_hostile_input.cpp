@@ -1,0 +1,319 @@
+// Hostile input, seeded: a scene fuzzer and a state-file corrupter drive the CLI and assert that every
+// invocation ends by itself with exit code 0, 1 or 2 (never a signal, never a hang); that exit 1 names a key
+// or a file and leaves nothing in --out; and that exit 0 leaves a complete run with finite numbers.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "testing_paths.hpp"
+#include "testing_samples.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Outcome {
+  bool exited = false;  // ended by itself (not by a signal or the time limit)
+  int code = -1;        // exit code, or the signal number when !exited
+  bool timed_out = false;
+  std::string err;
+};
+
+// Runs the CLI with `args` (no shell), stderr to a file, killed after `limit`.
+Outcome run_cli(const std::vector<std::string>& args, const fs::path& errf,
+                std::chrono::seconds limit = std::chrono::seconds(60)) {
+  std::vector<std::string> argv_s = {GRAINSTATE_CLI};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (!freopen("/dev/null", "w", stdout) || !freopen(errf.c_str(), "w", stderr)) _exit(127);
+    if (!freopen("/dev/null", "r", stdin)) _exit(127);
+    setenv("OMP_NUM_THREADS", "1", 1);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  Outcome o;
+  int status = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (waitpid(pid, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() - t0 > limit) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      o.timed_out = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::ifstream in(errf);
+  o.err.assign(std::istreambuf_iterator<char>(in), {});
+  if (!o.timed_out && WIFEXITED(status)) {
+    o.exited = true;
+    o.code = WEXITSTATUS(status);
+  } else if (WIFSIGNALED(status)) {
+    o.code = WTERMSIG(status);
+  }
+  return o;
+}
+
+bool empty_or_absent(const fs::path& dir) { return !fs::exists(dir) || (fs::is_directory(dir) && fs::is_empty(dir)); }
+
+// A numeric value of a summary that is not finite is written as null by the JSON library.
+bool has_null(const nlohmann::json& j) {
+  if (j.is_null()) return true;
+  if (j.is_structured())
+    for (const auto& v : j)
+      if (has_null(v)) return true;
+  return false;
+}
+
+const char* kBase = R"(name = "fuzz"
+[sample]
+particles = 60
+solid_fraction = 0.3
+seed = 1
+[material]
+friction = 0.0
+[numerics]
+backend = "serial"
+[equilibrium]
+check_interval = 50
+[[stages]]
+name = "compress"
+pressure = 1e4
+max_steps = 400
+[output]
+progress_seconds = 0
+)";
+
+// Keys of every section and of a stage, and hostile values for them.
+const std::vector<std::string> kKeys = {
+    "name", "sample.particles", "sample.diameter", "sample.polydispersity", "sample.density",
+    "sample.solid_fraction", "sample.velocity", "sample.seed", "sample.from", "sample.replicate",
+    "material.young_modulus", "material.poisson_ratio", "material.damping_ratio", "material.friction",
+    "numerics.time_step_factor", "numerics.skin", "numerics.cell_mass_factor", "numerics.cell_damping",
+    "numerics.max_inertia_number", "numerics.max_overlap", "numerics.sort_interval", "numerics.backend",
+    "equilibrium.force_tolerance", "equilibrium.stress_tolerance", "equilibrium.kinetic_tolerance",
+    "equilibrium.check_interval", "stages.0.type", "stages.0.name", "stages.0.pressure", "stages.0.max_steps",
+    "stages.0.friction", "stages.0.damping_ratio", "stages.0.save_state", "stages.0.factor",
+    "stages.0.collisions_per_particle", "stages.0.velocity", "stages.0.stress_step", "stages.0.max_ratio",
+    "stages.0.moduli", "output.log_interval", "output.vtk_interval", "output.progress_seconds",
+    "output.checkpoint_interval", "sample.unknown_key", "numerics.nope"};
+const std::vector<std::string> kValues = {
+    "-1", "0", "1", "2", "0.5", "1e308", "-1e308", "1e-320", "nan", "inf", "-inf", "\"text\"", "\"\"", "true",
+    "[1, 2]", "[]", "{a = 1}", "4294967346", "2147483647", "9223372036854775807", "-9223372036854775808",
+    "\"../../escaped\"", "\"a/b\"", "\"shake\"", "\"dilate\"", "\"triaxial\"", "\"compress\"", "1.2", "1.5",
+    "1.8", "0.49", "0.44", "100", "3", "[1e4, 1e4]", "\"cuda\"", "\"quantum\""};
+
+std::string random_value(std::mt19937_64& rng) {
+  if (rng() % 10 == 0) return "\"" + std::string(1 + rng() % 3000, 'x') + "\"";  // long strings
+  return kValues[rng() % kValues.size()];
+}
+
+// One hostile scene: a few overrides of known keys with hostile values, or a byte-level corruption.
+struct FuzzCase {
+  std::string text;
+  std::vector<std::string> overrides;
+};
+FuzzCase make_case(std::mt19937_64& rng) {
+  FuzzCase c{kBase, {}};
+  switch (rng() % 6) {
+    case 0: {  // truncate
+      c.text.resize(rng() % c.text.size());
+      break;
+    }
+    case 1: {  // replace bytes
+      for (int k = 0; k < 3; ++k) c.text[rng() % c.text.size()] = static_cast<char>(rng() % 256);
+      break;
+    }
+    case 2: {  // many stages
+      const int n = 1 + static_cast<int>(rng() % 40);
+      for (int k = 0; k < n; ++k)
+        c.text += "[[stages]]\npressure = 2e4\nmax_steps = " + std::to_string(1 + rng() % 100) + "\n";
+      break;
+    }
+    default: {
+      const int n = 1 + static_cast<int>(rng() % 3);
+      for (int k = 0; k < n; ++k) c.overrides.push_back(kKeys[rng() % kKeys.size()] + "=" + random_value(rng));
+    }
+  }
+  return c;
+}
+
+// What a message must name on exit 1: the scene, a key, an option or a file.
+bool names_something(const std::string& err, const std::string& scene) {
+  if (err.find(scene) != std::string::npos) return true;
+  for (const char* word : {"sample", "material", "numerics", "equilibrium", "stages", "output", "name", "--set",
+                           "--out", "backend", "'"})
+    if (err.find(word) != std::string::npos) return true;
+  return false;
+}
+
+void check_outcome(const Outcome& o, const fs::path& out, const std::string& scene, const std::string& what) {
+  ASSERT_TRUE(o.exited) << what << (o.timed_out ? ": hung" : ": killed by signal " + std::to_string(o.code))
+                        << "\n" << o.err;
+  ASSERT_TRUE(o.code == 0 || o.code == 1 || o.code == 2) << what << ": exit " << o.code << "\n" << o.err;
+  if (o.code == 1) {
+    EXPECT_TRUE(names_something(o.err, scene)) << what << ": exit 1 names nothing\n" << o.err;
+    EXPECT_TRUE(empty_or_absent(out)) << what << ": exit 1 left files in --out\n" << o.err;
+  }
+  if (o.code == 0) {
+    ASSERT_TRUE(fs::exists(out / "state.h5")) << what;
+    std::ifstream in(out / "summary.json");
+    const auto j = nlohmann::json::parse(in, nullptr, false);
+    ASSERT_FALSE(j.is_discarded()) << what << ": summary.json does not parse";
+    EXPECT_FALSE(has_null(j)) << what << ": summary.json holds non-finite numbers";
+  }
+}
+
+TEST(HostileInput, SceneFuzzerNeverCrashesNorLosesOutput) {
+  const fs::path dir = gs::testing::scratch_path("gs_scene_fuzz");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  std::mt19937_64 rng(20261216);
+  const int cases = 160;
+  for (int k = 0; k < cases; ++k) {
+    const FuzzCase c = make_case(rng);
+    const fs::path scene = dir / "scene.toml";
+    const fs::path out = dir / "out";
+    fs::remove_all(out);
+    std::ofstream(scene, std::ios::binary) << c.text;
+    std::vector<std::string> args = {"run", scene.string(), "--out", out.string(), "--quiet"};
+    if (!c.overrides.empty()) {
+      args.push_back("--set");
+      args.insert(args.end(), c.overrides.begin(), c.overrides.end());
+    }
+    std::string what = "case " + std::to_string(k);
+    for (const auto& o : c.overrides) what += " --set " + o.substr(0, 80);
+    const auto o = run_cli(args, dir / "err.txt");
+    check_outcome(o, out, scene.string(), what);
+  }
+  fs::remove_all(dir);
+}
+
+// Inputs a hostile but fair user tried, each with the outcome it must have: exit 1 naming the key, option
+// or file (and nothing written), or exit 2 with the blow-up diagnosis (a run that started and failed).
+struct KnownCase {
+  std::vector<std::string> args;  // after "run SCENE", with "OUT" standing for the output folder
+  int code;
+  std::string named;  // a text the message must contain
+};
+
+TEST(HostileInput, KnownCasesEndWithTheRightCodeAndMessage) {
+  const fs::path dir = gs::testing::scratch_path("gs_known_cases");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path scene = dir / "scene.toml";
+  std::ofstream(scene) << kBase;
+  std::ofstream(dir / "a_file") << "x";
+  std::string sweep = "stages.0.pressure=[";
+  for (int k = 1; k <= 200; ++k) sweep += std::to_string(k) + "e3" + (k < 200 ? "," : "]");
+  const std::vector<KnownCase> cases = {
+      {{"--out", "", "--quiet"}, 1, "--out"},
+      {{"--out", (dir / "a_file").string(), "--quiet"}, 1, "a_file"},
+      {{"--out", "OUT", "--quiet", "--set", "stages.0.name=\"../../escaped\"", "stages.0.save_state=true"}, 1,
+       "stages.0.name"},
+      {{"--out", "OUT", "--quiet", "--set", "stages.0.name=\"a/b\""}, 1, "stages.0.name"},
+      {{"--out", "OUT", "--quiet", "--set", "sample.particles=4294967346"}, 1, "sample.particles"},
+      {{"--out", "OUT", "--quiet", "--set", "sample.particles=2147483647"}, 1, "sample.particles"},
+      {{"--out", "OUT", "--quiet", "--set", "sample.particles=200", "sample.polydispersity=0.49"}, 1,
+       "sample.solid_fraction"},
+      {{"--out", "OUT", "--quiet", "--set", "sample.particles=200", "sample.solid_fraction=0.44"}, 1,
+       "sample.solid_fraction"},
+      {{"--out", "OUT", "--quiet", "--set", "material.young_modulus=1e-308"}, 1, "material.young_modulus"},
+      {{"--out", "OUT", "--quiet", "--set", "sample.density=1e-308"}, 1, "sample.density"},
+      {{"--out", "OUT", "--quiet", "--set", "stages.0.pressure=1e-320"}, 1, "stages.0.pressure"},
+      {{"--out", "OUT", "--quiet", "--backend", "quantum"}, 1, "quantum"},
+      {{"--out", "OUT", "--quiet", "--set", "stages.0.factor=1.1"}, 1, "stages.0.factor"},
+      {{"--out", "OUT", "--quiet", "--set", "sample.particles=200", "numerics.time_step_factor=1.5",
+        "stages.0.max_steps=20000"}, 2, "numerics.time_step_factor"},
+      {{"--out", "OUT", "--quiet", "--set", sweep, "stages.0.max_steps=1"}, 0, ""},
+  };
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    const fs::path out = dir / "out";
+    fs::remove_all(out);
+    std::vector<std::string> args = {"run", scene.string()};
+    for (const auto& a : cases[k].args) args.push_back(a == "OUT" ? out.string() : a);
+    std::string what = "case " + std::to_string(k) + ":";
+    for (const auto& a : cases[k].args) what += " " + a.substr(0, 60);
+    const auto o = run_cli(args, dir / "err.txt");
+    check_outcome(o, out, scene.string(), what);
+    EXPECT_EQ(o.code, cases[k].code) << what << "\n" << o.err;
+    EXPECT_NE(o.err.find(cases[k].named), std::string::npos) << what << "\n" << o.err;
+  }
+  EXPECT_FALSE(fs::exists(dir.parent_path() / "escaped.h5")) << "a stage name wrote outside --out";
+  // scene files that are not regular files: refused at once, named
+  for (const std::string& bad : std::vector<std::string>{"/dev/zero", dir.string()}) {
+    const auto o = run_cli({"run", bad, "--out", (dir / "out").string()}, dir / "err.txt", std::chrono::seconds(20));
+    ASSERT_TRUE(o.exited) << bad << (o.timed_out ? ": hung" : ": signal");
+    EXPECT_EQ(o.code, 1) << bad << "\n" << o.err;
+    EXPECT_NE(o.err.find("not a regular file"), std::string::npos) << bad << "\n" << o.err;
+  }
+  fs::remove_all(dir);
+}
+
+// A valid small state, then copies with bytes flipped, zeroed or cut off, given to every command that reads
+// a state file.
+TEST(HostileInput, CorruptedStateFilesNeverCrash) {
+  const fs::path dir = gs::testing::scratch_path("gs_state_corrupter");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path good = gs::testing::small_a_state_path();
+  std::ifstream in(good, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  ASSERT_GT(bytes.size(), 1000u);
+  std::mt19937_64 rng(7);
+  const fs::path scene = dir / "scene.toml";
+  std::ofstream(scene) << kBase;
+  for (int k = 0; k < 30; ++k) {
+    std::string b = bytes;
+    switch (k % 3) {
+      case 0:
+        for (int f = 0; f < 1 + k; ++f) b[rng() % b.size()] ^= static_cast<char>(1u << (rng() % 8));
+        break;
+      case 1: {
+        const std::size_t at = rng() % b.size(), len = std::min<std::size_t>(b.size() - at, 64 + rng() % 4096);
+        std::fill_n(b.begin() + static_cast<std::ptrdiff_t>(at), len, '\0');
+        break;
+      }
+      default:
+        b.resize(rng() % b.size());
+    }
+    const fs::path bad = dir / ("bad" + std::to_string(k) + ".h5");
+    std::ofstream(bad, std::ios::binary) << b;
+    const fs::path out = dir / "out";
+    const std::vector<std::vector<std::string>> commands = {
+        {"analyze", bad.string()},
+        {"moduli", bad.string()},
+        {"export-lammps", bad.string(), (dir / "x.data").string()},
+        {"run", scene.string(), "--out", out.string(), "--quiet", "--set", "sample.from=\"" + bad.string() + "\"",
+         "stages.0.max_steps=50"}};
+    for (const auto& args : commands) {
+      fs::remove_all(out);
+      const auto o = run_cli(args, dir / "err.txt");
+      const std::string what = "file " + std::to_string(k) + " " + args[0];
+      ASSERT_TRUE(o.exited) << what << (o.timed_out ? ": hung" : ": killed by signal " + std::to_string(o.code))
+                            << "\n" << o.err;
+      ASSERT_TRUE(o.code == 0 || o.code == 1 || o.code == 2) << what << ": exit " << o.code << "\n" << o.err;
+      if (o.code == 1) EXPECT_NE(o.err.find(bad.filename().string()), std::string::npos) << what << "\n" << o.err;
+    }
+    fs::remove(bad);
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
