@@ -77,9 +77,10 @@ State make_granular_gas(const SampleParams& p) {
       }
     }
     if (!placed)
-      throw std::runtime_error(fmt::format(
-          "could not place particle {} of {} without overlap at sample.solid_fraction = {}: lower it", i + 1, n,
-          p.solid_fraction));
+      throw SceneError(fmt::format(
+          "could not place particle {} of {} without overlap at sample.solid_fraction = {} (sample.polydispersity "
+          "= {}): lower sample.solid_fraction",
+          i + 1, n, p.solid_fraction, p.polydispersity));
   }
   randomize_velocities(s.particles, p.velocity, rng);
   return s;

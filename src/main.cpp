@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -78,8 +79,33 @@ CLI::App* add_run(CLI::App& app, RunArgs& a, int& threads) {
                   "on the same backend and thread count");
   return run;
 }
+// --out must name a folder that can be made: not empty, not a file, not a dangling link.
+void check_out_dir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  if (dir.empty()) throw gs::SceneError("--out is empty: give the output folder");
+  const fs::path p(dir);
+  std::error_code ec;
+  if (fs::is_symlink(fs::symlink_status(p, ec)) && !fs::exists(p, ec))
+    throw gs::SceneError(fmt::format("--out '{}' is a link to nothing", dir));
+  if (fs::exists(p, ec) && !fs::is_directory(p, ec))
+    throw gs::SceneError(fmt::format("--out '{}' exists and is not a folder", dir));
+}
+
+// A backend this build does not have is bad input (the scene's numerics.backend or --backend).
+void check_backend(const std::string& name, bool from_scene) {
+  if (name == "default") return;
+  const auto all = gs::available_backends();
+  if (std::find(all.begin(), all.end(), name) != all.end()) return;
+  std::string list;
+  for (const auto& b : all) list += " " + b;
+  throw gs::SceneError(fmt::format("{} '{}' is not available in this build (available:{})",
+                                   from_scene ? "numerics.backend" : "--backend", name, list));
+}
+
 int run_command(const RunArgs& a) {
+  check_out_dir(a.out_dir);
   const gs::Scene scene = gs::load_scene(a.scene_path, a.overrides);
+  check_backend(a.backend.empty() ? scene.numerics.backend : a.backend, a.backend.empty());
   if (std::filesystem::exists(a.out_dir + "/state.h5") && !a.quiet)
     fmt::print(stderr, "note: '{}' holds an earlier run; its files will be replaced\n", a.out_dir);
   gs::RunOptions opt;
