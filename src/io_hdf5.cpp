@@ -2,6 +2,8 @@
 #include <hdf5.h>
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include "grainstate/io.hpp"
@@ -37,6 +39,8 @@ template <>
 hid_t h5type<int>() { return H5T_NATIVE_INT; }
 template <>
 hid_t h5type<std::int64_t>() { return H5T_NATIVE_INT64; }
+template <>
+hid_t h5type<char>() { return H5T_NATIVE_CHAR; }
 
 template <class T>
 void write_dataset(hid_t group, const char* name, const T* data, hsize_t rows, hsize_t cols) {
@@ -55,6 +59,18 @@ void write_string_attr(hid_t obj, const char* name, const std::string& value) {
   Handle attr{H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose};
   const std::string v = value.empty() ? std::string(1, '\0') : value;
   check(H5Awrite(attr, type, v.data()), name);
+}
+
+// A text of any length as a one-dimensional dataset of bytes in /text (attributes hold at most 64 KiB).
+void write_text(hid_t file, const char* name, const std::string& value) {
+  Handle group{H5Lexists(file, "text", H5P_DEFAULT) > 0 ? H5Gopen2(file, "text", H5P_DEFAULT)
+                                                         : H5Gcreate2(file, "text", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+               H5Gclose};
+  const hsize_t n = value.size();
+  Handle space{H5Screate_simple(1, &n, nullptr), H5Sclose};
+  Handle ds{H5Dcreate2(group, name, H5T_NATIVE_CHAR, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose};
+  if (ds < 0) throw IoError(fmt::format("cannot create dataset 'text/{}'", name));
+  if (n > 0) check(H5Dwrite(ds, H5T_NATIVE_CHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, value.data()), name);
 }
 
 template <class T>
@@ -78,6 +94,9 @@ class Reader {
     const int rank = H5Sget_simple_extent_dims(space, dims, nullptr);
     if (rank < 1 || rank > 2 || (rank == 2 && dims[1] != cols) || (rank == 1 && cols != 1))
       fail("dataset '" + name + "' has the wrong shape");
+    if (dims[0] > file_bytes() / (sizeof(T) * cols))
+      fail(fmt::format("dataset '{}' claims {} rows, more than the file's {} bytes hold (corrupt?)", name, dims[0],
+                       file_bytes()));
     std::vector<T> out(dims[0] * cols);
     if (!out.empty() && H5Dread(ds, h5type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
       fail("cannot read dataset '" + name + "' (truncated file?)");
@@ -92,6 +111,22 @@ class Reader {
     auto v = dataset<T>(name, cols, &got);
     if (got != rows) fail("dataset '" + name + "' has the wrong length");
     return v;
+  }
+
+  hsize_t file_bytes() const {
+    hsize_t size = 0;
+    if (H5Fget_filesize(file_, &size) < 0) fail("cannot read the file size");
+    return size;
+  }
+
+  // A text: the dataset text/NAME from version 2 on, the attribute NAME in version 1; empty where absent.
+  std::string text(const char* name) const {
+    if (scalar_attr<int>("version") < 2) return string_attr(name, false);
+    const std::string path = std::string("text/") + name;
+    if (H5Lexists(file_, "text", H5P_DEFAULT) <= 0 || H5Lexists(file_, path.c_str(), H5P_DEFAULT) <= 0) return {};
+    hsize_t n = 0;
+    const auto bytes = dataset<char>(path, 1, &n);
+    return std::string(bytes.begin(), bytes.end());
   }
 
   std::string string_attr(const char* name, bool required = true) const {
@@ -155,8 +190,8 @@ void write_state_groups(hid_t file, const Snapshot& s, const StateFileInfo& info
     write_scalar_attr<double>(file, "time", s.state.time);
     write_scalar_attr<std::int64_t>(file, "step", s.state.step);
     write_string_attr(file, "stage", info.stage);
-    write_string_attr(file, "scene_toml", info.scene_toml);
-    write_string_attr(file, "parameters", info.parameters);
+    write_text(file, "scene_toml", info.scene_toml);
+    write_text(file, "parameters", info.parameters);
 
     Handle cell{H5Gcreate2(file, "cell", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose};
     write_dataset(cell, "length", s.state.cell.length.data(), 3, 1);
@@ -352,7 +387,7 @@ void write_checkpoint(const std::string& path, const EngineCheckpoint& ck, const
     write_state_groups(file, view, info);
     write_scalar_attr<int>(file, "run_stage", pos.stage);
     write_scalar_attr<std::int64_t>(file, "run_stage_first_step", pos.stage_first_step);
-    write_string_attr(file, "run_progress", pos.progress);
+    write_text(file, "run_progress", pos.progress);
     Handle g = create_group(file, "checkpoint");
     write_engine_group(g, ck);
     write_neighbors_group(g, ck.neighbors);
@@ -375,7 +410,7 @@ EngineCheckpoint read_checkpoint(const std::string& path, RunPosition* pos, Stat
   if (pos) {
     pos->stage = r.scalar_attr<int>("run_stage");
     pos->stage_first_step = r.scalar_attr<std::int64_t>("run_stage_first_step");
-    pos->progress = r.string_attr("run_progress", false);
+    pos->progress = r.text("run_progress");
   }
   return ck;
 }
@@ -412,6 +447,50 @@ std::vector<Contact> read_contacts(const Reader& r, hid_t file, hsize_t n, bool 
 }
 }  // namespace
 
+namespace {
+bool finite3(const Vec3d& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
+
+// What a state must satisfy to be one a run could have written: at least two particles, finite values,
+// unique ids, a solid fraction below 1, contacts between two different particles whose overlaps are those
+// of their positions and radii (to round-off).
+void validate_state(const Reader& r, const Snapshot& s) {
+  const auto& p = s.state.particles;
+  const auto& L = s.state.cell.length;
+  if (p.size() < 2) r.fail(fmt::format("{} particle(s): a sample needs at least 2", p.size()));
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(L[a]) || !std::isfinite(s.state.cell.rate[a])) r.fail("the cell is not finite");
+  double solid = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!finite3(p.position[i]) || !finite3(p.velocity[i]) || !finite3(s.force[i]) || !std::isfinite(p.radius[i]) ||
+        !std::isfinite(p.mass[i]) || (!p.angular_velocity.empty() && !finite3(p.angular_velocity[i])))
+      r.fail(fmt::format("particle {} has a non-finite position, velocity, force, radius or mass", i));
+    solid += 4.0 / 3.0 * M_PI * p.radius[i] * p.radius[i] * p.radius[i];
+  }
+  if (!(solid < L[0] * L[1] * L[2]))
+    r.fail(fmt::format("solid fraction {:.4g} >= 1: the radii do not fit in the cell", solid / (L[0] * L[1] * L[2])));
+  std::vector<std::int64_t> ids = p.id;
+  std::sort(ids.begin(), ids.end());
+  if (std::adjacent_find(ids.begin(), ids.end()) != ids.end()) r.fail("two particles share an id");
+  for (std::size_t c = 0; c < s.contacts.size(); ++c) {
+    const auto& k = s.contacts[c];
+    if (k.i == k.j) r.fail(fmt::format("contact {} joins particle {} to itself", c, k.i));
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) {
+      double d = p.position[k.j][a] - p.position[k.i][a];
+      d -= L[a] * std::round(d / L[a]);
+      d2 += d * d;
+    }
+    const double h = p.radius[k.i] + p.radius[k.j] - std::sqrt(d2);
+    const double scale = p.radius[k.i] + p.radius[k.j];
+    if (!std::isfinite(k.overlap) || !std::isfinite(k.normal_force) || !finite3(k.tangential_force) ||
+        !(std::fabs(h - k.overlap) <= 1e-9 * scale))
+      r.fail(fmt::format("contact {} ({}, {}): overlap {:.6g} does not match its particles' positions and radii "
+                         "({:.6g}), or a force is not finite",
+                         c, k.i, k.j, k.overlap, h));
+  }
+}
+}  // namespace
+
 Snapshot read_state(const std::string& path, StateFileInfo* info) {
   quiet_hdf5();
   if (!std::filesystem::exists(path)) throw IoError(fmt::format("state file '{}' does not exist", path));
@@ -428,8 +507,8 @@ Snapshot read_state(const std::string& path, StateFileInfo* info) {
   s.state.step = r.scalar_attr<std::int64_t>("step");
   if (info) {
     info->stage = r.string_attr("stage", false);
-    info->scene_toml = r.string_attr("scene_toml", false);
-    info->parameters = r.string_attr("parameters", false);
+    info->scene_toml = r.text("scene_toml");
+    info->parameters = r.text("parameters");
   }
   hsize_t rows = 0;
   auto L = r.dataset<double>("cell/length", 1, &rows);
@@ -468,6 +547,7 @@ Snapshot read_state(const std::string& path, StateFileInfo* info) {
       for (int a = 0; a < 3; ++a) p.angular_velocity[i][a] = w[3 * i + a];
   }
   s.contacts = read_contacts(r, file, n, !p.angular_velocity.empty());
+  validate_state(r, s);
   return s;
 }
 

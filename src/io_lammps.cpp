@@ -1,6 +1,7 @@
 // LAMMPS data files (atom_style sphere) of a state, for running LAMMPS on the identical configuration.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -12,11 +13,15 @@ namespace gs {
 void write_lammps_data(const std::string& path, const Snapshot& s) {
   const auto& p = s.state.particles;
   const auto& L = s.state.cell.length;
-  for (double r : s.state.cell.rate)
-    if (r != 0.0)
-      throw IoError(fmt::format("cannot write '{}': the cell is deforming (rate != 0); LAMMPS velocities would "
-                                "lack the affine flow",
-                                path));
+  // LAMMPS's box is static: the cell's affine flow is left out, which is refused once it is faster than the
+  // motion the file does carry (an equilibrated state's residual cell rate is not).
+  double affine = 0, fastest = 0;
+  for (int a = 0; a < 3; ++a) affine = std::max(affine, std::fabs(s.state.cell.rate[a]) * L[a]);
+  for (const auto& v : p.velocity) fastest = std::max(fastest, std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]));
+  if (affine > fastest)
+    throw IoError(fmt::format("cannot write '{}': the cell is deforming (affine velocity {:.3g} m/s across it, "
+                              "faster than any bead's {:.3g} m/s); LAMMPS's static box would lose that flow",
+                              path, affine, fastest));
   std::string out = fmt::format(
       "LAMMPS data file written by grainstate (atom_style sphere), step {}\n\n{} atoms\n1 atom types\n\n"
       "0 {:.17g} xlo xhi\n0 {:.17g} ylo yhi\n0 {:.17g} zlo zhi\n\nAtoms # sphere\n\n",

@@ -4,8 +4,11 @@
 
 #include <fmt/format.h>
 
+#include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -43,6 +46,9 @@ class Table {
       const auto v = n->as_integer()->get();
       if constexpr (std::is_unsigned_v<T>) {
         if (v < 0) fail(key, "must be non-negative");
+      } else {
+        if (v < std::numeric_limits<T>::min() || v > std::numeric_limits<T>::max())
+          fail(key, fmt::format("is out of range ({} does not fit in {} bits)", v, 8 * sizeof(T)));
       }
       out = static_cast<T>(v);
     }
@@ -152,6 +158,20 @@ void require(bool ok, Table& t, const char* key, const std::string& what) {
   if (!ok) t.fail(key, what);
 }
 
+// A stage's name becomes a file name (DIR/states/NAME.h5): letters, digits and "_-.+", not starting with
+// '.', at most kMaxNameLength characters.
+constexpr std::size_t kMaxNameLength = 100;
+constexpr std::size_t kMaxSceneNameLength = 1000;
+constexpr const char* kNameRule =
+    "must be 1 to 100 characters of letters, digits and _ - . + (not starting with '.'): it names the stage's "
+    "state file";
+bool valid_name(const std::string& name) {
+  if (name.empty() || name.size() > kMaxNameLength || name[0] == '.') return false;
+  for (char c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_' && c != '-' && c != '.' && c != '+') return false;
+  return true;
+}
+
 // One section table of the scene through its rows: read, range-checked, nothing else in it.
 template <class S>
 void read_section(const toml::table* table, const char* name, const std::string& origin,
@@ -218,6 +238,7 @@ void parse_stage(const toml::table& table, std::size_t k, const std::string& ori
   std::visit([&](auto& p) { t.read(schema::kind_fields(&p), p); }, st.params);
   reject_other_kinds_keys(t, *kind);
   if (st.name.empty()) st.name = fmt::format("{}{}", type, k);
+  require(valid_name(st.name), t, "name", kNameRule);
   if (sweep.empty()) {
     out.push_back(st);
     return;
@@ -268,6 +289,8 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
   {
     Table root(&doc, "", origin);
     root.get("name", s.name);
+    require(s.name.size() <= kMaxSceneNameLength, root, "name",
+            fmt::format("must be at most {} characters", kMaxSceneNameLength));
   }
   auto section = [&](const char* name) -> const toml::table* {
     const toml::node* n = doc.get(name);
@@ -292,10 +315,24 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
   if (!arr || arr->empty() || !arr->is_array_of_tables())
     throw SceneError(fmt::format("{}: 'stages' must be a non-empty array of tables ([[stages]])", origin));
   for (std::size_t k = 0; k < arr->size(); ++k) parse_stage(*arr->get(k)->as_table(), k, origin, s.stages);
+  std::set<std::string> names;
+  for (const auto& st : s.stages)
+    if (!names.insert(st.name).second)
+      throw SceneError(fmt::format("{}: two stages are named '{}' (a sweep's repeated pressure, or a repeated "
+                                   "stages.N.name): stage names must be unique, they name the state files",
+                                   origin, st.name));
   return s;
 }
 
+constexpr std::uintmax_t kMaxSceneBytes = 4u << 20;
+
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw SceneError(fmt::format("scene file '{}' does not exist", path));
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw SceneError(fmt::format("scene file '{}' is not a regular file (a folder or a device?)", path));
+  if (std::filesystem::file_size(path, ec) > kMaxSceneBytes)
+    throw SceneError(fmt::format("scene file '{}' is larger than {} MiB: not a scene", path, kMaxSceneBytes >> 20));
   std::ifstream in(path);
   if (!in) throw SceneError(fmt::format("cannot open scene file '{}'", path));
   std::stringstream ss;

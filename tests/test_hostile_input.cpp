@@ -256,6 +256,11 @@ TEST(HostileInput, KnownCasesEndWithTheRightCodeAndMessage) {
     EXPECT_NE(o.err.find(cases[k].named), std::string::npos) << what << "\n" << o.err;
   }
   EXPECT_FALSE(fs::exists(dir.parent_path() / "escaped.h5")) << "a stage name wrote outside --out";
+  // an equilibrated state (its cell keeps a residual strain rate) exports to LAMMPS
+  const auto lmp = run_cli({"export-lammps", gs::testing::small_a_state_path(), (dir / "a.data").string()},
+                           dir / "err.txt");
+  EXPECT_EQ(lmp.code, 0) << lmp.err;
+  EXPECT_TRUE(fs::exists(dir / "a.data"));
   // scene files that are not regular files: refused at once, named
   for (const std::string& bad : std::vector<std::string>{"/dev/zero", dir.string()}) {
     const auto o = run_cli({"run", bad, "--out", (dir / "out").string()}, dir / "err.txt", std::chrono::seconds(20));

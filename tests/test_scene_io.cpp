@@ -101,12 +101,21 @@ gs::Snapshot gas_snapshot(int n) {
   return s;
 }
 
+// Moves particle j beside particle i, overlapping it by h along x: a contact a reader accepts (its overlap is
+// that of the positions and radii).
+void make_touch(gs::Snapshot& s, int i, int j, double h) {
+  auto& p = s.state.particles;
+  p.position[j] = p.position[i];
+  p.position[j][0] += p.radius[i] + p.radius[j] - h;
+}
+
 TEST(StateFile, RoundTripsAndRejectsTruncation) {
   const fs::path dir = fresh_dir("gs_state_test");
   gs::Snapshot s = gas_snapshot(50);
   s.state.step = 17;
   s.state.time = 1.5e-3;
   s.force.assign(50, {1, 2, 3});
+  make_touch(s, 0, 3, 1e-8);
   s.contacts.push_back({0, 3, 1e-8, 0.5, {1e-3, 0, 0}});
   const std::string path = (dir / "s.h5").string();
   gs::write_state(path, s, {"[sample]\n", "{}", "compress0"});
@@ -139,6 +148,7 @@ TEST(StateFile, RoundTripsAndRejectsTruncation) {
 TEST(StateFile, FrictionlessFileWithoutContactHistoryReads) {
   const fs::path dir = fresh_dir("gs_state_history_test");
   gs::Snapshot s = gas_snapshot(20);
+  make_touch(s, 0, 3, 1e-8);
   s.contacts.push_back({0, 3, 1e-8, 0.5, {1e-3, 0, 0}, {0.1, 0.2, 0.0}, true});
   auto strip = [](const std::string& path) {
     const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);

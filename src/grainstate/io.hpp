@@ -23,13 +23,16 @@ struct StateFileInfo {
 };
 
 // State files (HDF5, format "grainstate-state", version 2). N particles, Nc contacts:
-//   /            attrs: format, version (int), time, step (int64), stage, scene_toml, parameters
+//   /            attrs: format, version (int), time, step (int64), stage
+//   /text        scene_toml[], parameters[] (bytes: texts of any length; version 1 held them as attributes)
 //   /cell        length[3], rate[3]
 //   /particles   id[N] (int64), position[N][3], velocity[N][3], force[N][3], radius[N], mass[N],
 //                angular_velocity[N][3] (frictional samples only)
 //   /contacts    pairs[Nc][2] (int32, particle indices), overlap[Nc], normal_force[Nc], branch[Nc][3],
 //                tangential_force[Nc][3], sliding[Nc] (int32, 1 at the Coulomb limit)
-// read_state reads versions 1 and 2 (the same state layout). A frictionless sample's file without
+// read_state reads versions 1 and 2 and checks what a run could have written: at least two particles,
+// finite values, unique ids, solid fraction < 1, contacts i != j whose overlaps match the positions and radii
+// to 1e-9 of a diameter; a dataset longer than the file is refused before it is read. A frictionless sample's file without
 // tangential_force and sliding reads with zero tangential forces; a frictional one (angular_velocity present)
 // must hold them.
 void write_state(const std::string& path, const Snapshot& s, const StateFileInfo& info);
@@ -37,8 +40,8 @@ Snapshot read_state(const std::string& path, StateFileInfo* info = nullptr);
 
 // Checkpoints: the engine's complete state plus where the run loop stands. A state file of the run's
 // snapshot (so `analyze` and `sample.from` read it too) and, S being the number of list slots:
-//   /            attrs: run_stage (int, index into the scene's stages), run_stage_first_step (int64),
-//                run_progress (JSON of the loop's output bookkeeping)
+//   /            attrs: run_stage (int, index into the scene's stages), run_stage_first_step (int64)
+//   /text        run_progress[] (JSON of the loop's output bookkeeping)
 //   /checkpoint/engine     position[N][3], velocity[N][3] (as on the device: positions not wrapped),
 //                          angular_velocity[N][3] and torque[N][3] (frictional engines only), force[N][3],
 //                          cell_length[3], cell_rate[3], stress[6], contact_virial[6];
@@ -68,7 +71,8 @@ VtkFrame write_vtk_frame(const std::string& dir, const std::string& stem, int in
 void write_pvd(const std::string& path, const std::vector<VtkFrame>& frames, bool contacts);
 
 // LAMMPS data file (atom_style sphere: id type diameter density x y z; Velocities with angular velocities),
-// atom ids 1..N in index order. Contact history is not part of the format. Refuses a deforming cell.
+// atom ids 1..N in index order. Contact history is not part of the format. The cell's strain rate is left
+// out (LAMMPS's box is static); a cell whose affine velocity L_a |rate_a| exceeds every bead's speed is refused.
 void write_lammps_data(const std::string& path, const Snapshot& s);
 
 // Atomic text write.

@@ -68,6 +68,26 @@ double stable_time_step(const Scene& scene, const SampleScales& sc, double press
   return scene.numerics.time_step_factor / std::max(omega_ref, omega_observed);
 }
 
+namespace {
+// Every stress-controlled stage's time step must be a positive finite number before anything runs: an
+// absurd modulus, density or pressure (e.g. 1e-308) is bad input, named, not a blow-up.
+void check_time_steps(const Scene& scene, const SampleScales& sc) {
+  for (std::size_t k = 0; k < scene.stages.size(); ++k) {
+    const auto& params = scene.stages[k].params;
+    double pressure = 0;
+    if (const auto* c = std::get_if<CompressParams>(&params)) pressure = c->pressure;
+    else if (const auto* t = std::get_if<TriaxialParams>(&params)) pressure = t->pressure;
+    else continue;
+    const double dt = stable_time_step(scene, sc, pressure, 0.0);
+    if (!(dt > 0) || !std::isfinite(dt))
+      throw SceneError(fmt::format(
+          "the time step of stage '{}' is {:g} s: material.young_modulus ({:g} Pa), sample.density (bead mass {:g} "
+          "kg) and stages.{}.pressure ({:g} Pa) give no finite contact stiffness or period; check them",
+          scene.stages[k].name, dt, scene.material.young_modulus, sc.m_min, k, pressure));
+  }
+}
+}  // namespace
+
 struct RunContext::Start {
   State initial;
   std::vector<Contact> history;  // sample.from: the state's contacts carry the tangential history
@@ -96,6 +116,7 @@ RunContext::RunContext(const Scene& s, const RunOptions& o, Start start)
   config.backend = options.backend.empty() ? num.backend : options.backend;
   config.cell.mass = num.cell_mass_factor * scales.m_total;
   config.cell.damping = num.cell_damping;
+  check_time_steps(scene, scales);
   config.time_step = stable_time_step(scene, scales, target, 0.0);
   engine = resuming() ? make_engine(start.checkpoint, config) : make_engine(start.initial, config, start.history);
   first_step = engine->report().step;

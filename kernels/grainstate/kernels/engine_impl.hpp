@@ -213,6 +213,10 @@ class EngineImpl final : public Engine {
     cell_.L = Lnew;
     cell_.rate = to_vec3(next.rate);
     const double max_d2 = kick_drift(scale, dt);
+    if (!(max_d2 < kNonFiniteDisplacement)) {  // a position is NaN or infinite: stop before binning it
+      report_.finite = false;
+      return;
+    }
     if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
     if (full) compute_forces<true>();
     else compute_forces<false>();

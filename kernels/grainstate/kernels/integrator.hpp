@@ -23,6 +23,9 @@ KOKKOS_INLINE_FUNCTION Vec3 spin_half_kick(const Vectors& omega, const typename 
 // First half kick (and, Frictional, the angular one), drift, affine remap; reduces the largest displacement since
 // the last list build.
 // Padded: the rows of x and v (ParticleViews::Padded; columns 0-2 are written), Vectors: those of f, omega.
+// KickDrift's largest squared displacement when a position is not finite (a blown-up step).
+constexpr double kNonFiniteDisplacement = 1.7976931348623157e308;
+
 template <class Padded, class Vectors, class Scalars, bool Frictional>
 struct KickDrift {
   Padded x, v;
@@ -47,7 +50,8 @@ struct KickDrift {
     const Vec3 xi = hadamard(load3(x, i) + dt * vi, scale);
     store3(x, i, xi);
     const Vec3 d = {xi.x - L.x * s_build(i, 0), xi.y - L.y * s_build(i, 1), xi.z - L.z * s_build(i, 2)};
-    const double d2 = norm2(d);
+    const double n2 = norm2(d);
+    const double d2 = n2 <= kNonFiniteDisplacement ? n2 : kNonFiniteDisplacement;  // NaN, inf
     if (d2 > max_d2) max_d2 = d2;
   }
 };

@@ -81,6 +81,13 @@ struct BinVisitor {
 // them; the one-thread scatter, ParticleSums, does not).
 enum class IncomingSlots { Index, Skip };
 
+// The bin of a reduced coordinate s in [0, 1) among nb bins; any other value (rounding at 1, a NaN or an
+// infinity from a blown-up step) lands in a bin that exists, never outside the bin arrays.
+KOKKOS_INLINE_FUNCTION int bin_index(double s, int nb) {
+  const double f = s * nb;
+  return f >= 1.0 ? (f < nb ? static_cast<int>(f) : nb - 1) : 0;
+}
+
 template <class Space>
 class NeighborList {
  public:
@@ -190,12 +197,9 @@ class NeighborList {
           s_build(i, 0) = p.x / cell.L.x;
           s_build(i, 1) = p.y / cell.L.y;
           s_build(i, 2) = p.z / cell.L.z;
-          int bx = static_cast<int>(s_build(i, 0) * nbx);
-          int by = static_cast<int>(s_build(i, 1) * nby);
-          int bz = static_cast<int>(s_build(i, 2) * nbz);
-          bx = bx < nbx ? bx : nbx - 1;
-          by = by < nby ? by : nby - 1;
-          bz = bz < nbz ? bz : nbz - 1;
+          const int bx = bin_index(s_build(i, 0), nbx);
+          const int by = bin_index(s_build(i, 1), nby);
+          const int bz = bin_index(s_build(i, 2), nbz);
           const int b = (bz * nby + by) * nbx + bx;
           bin_of(i) = b;
           Kokkos::atomic_add(&bin_count(b), 1);
