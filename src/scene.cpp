@@ -1,6 +1,7 @@
 #include "grainstate/scene.hpp"
 
 #include "scene/schema.hpp"
+#include "scene/toml_text.hpp"
 
 #include <fmt/format.h>
 
@@ -265,13 +266,7 @@ const char* kind_name(StageKind kind) {
 }
 
 Scene parse_scene(const std::string& text, const std::string& origin, const std::vector<std::string>& overrides) {
-  toml::table doc;
-  try {
-    doc = toml::parse(text, origin);
-  } catch (const toml::parse_error& e) {
-    const auto& b = e.source().begin;
-    throw SceneError(fmt::format("{}:{}:{}: {}", origin, b.line, b.column, e.description()));
-  }
+  toml::table doc = parse_toml<SceneError>(text, origin);
   for (const auto& o : overrides) apply_override(doc, o, origin);
 
   Scene s;

@@ -1,5 +1,7 @@
 #include "campaign/report.hpp"
 
+#include "campaign_paths.hpp"
+
 #include <fmt/format.h>
 #include <unistd.h>
 

@@ -1,5 +1,7 @@
 #include "campaign/spec.hpp"
 
+#include "scene/toml_text.hpp"
+
 #include <fmt/format.h>
 
 #include <filesystem>
@@ -138,13 +140,7 @@ ReportSpec parse_report(const toml::node* n, const std::string& origin) {
 }  // namespace
 
 CampaignSpec parse_campaign_text(const std::string& text, const std::string& origin, const std::string& base_dir) {
-  toml::table doc;
-  try {
-    doc = toml::parse(text, origin);
-  } catch (const toml::parse_error& e) {
-    const auto& b = e.source().begin;
-    throw CampaignError(fmt::format("{}:{}:{}: {}", origin, b.line, b.column, e.description()));
-  }
+  toml::table doc = parse_toml<CampaignError>(text, origin);
   CampaignSpec c;
   c.path = origin;
   Keys k(doc, "", origin);
