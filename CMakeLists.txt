@@ -9,6 +9,8 @@ option(GRAINSTATE_NATIVE "Host-only builds: compile the kernels for this machine
 set(GRAINSTATE_MAX_LANES "8" CACHE STRING "Host pair loop: at most this many list slots per SIMD pack (8: AVX-512
   where the CPU has it, else 4 with AVX; 4: AVX-width packs even on AVX-512 machines)")
 set_property(CACHE GRAINSTATE_MAX_LANES PROPERTY STRINGS 4 8)
+option(GRAINSTATE_SANITIZE "Build every target with AddressSanitizer and UndefinedBehaviorSanitizer (GCC or Clang;
+  any undefined behaviour stops the program). For checking, not for production runs." OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -61,6 +63,15 @@ function(gs_compile_on_host target)
     endif()
   endforeach()
 endfunction()
+if(GRAINSTATE_SANITIZE)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    message(FATAL_ERROR "GRAINSTATE_SANITIZE needs GCC or Clang, not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  set(GS_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_compile_options("$<$<COMPILE_LANGUAGE:C,CXX>:${GS_SANITIZE_FLAGS}>")
+  add_link_options(${GS_SANITIZE_FLAGS})
+  message(STATUS "grainstate: AddressSanitizer and UndefinedBehaviorSanitizer on")
+endif()
 set(GS_NATIVE "")
 if(GRAINSTATE_NATIVE AND NOT ("CUDA" IN_LIST Kokkos_DEVICES) AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   set(GS_NATIVE -march=native)
@@ -120,10 +131,12 @@ gs_compile_on_host(gs_analysis)
 add_library(gs_app
   src/scene.cpp
   src/scene/schema.cpp
+  src/scene/compare.cpp
   src/initial.cpp
   src/run.cpp
   src/run/blow_up_guard.cpp
   src/run/context.cpp
+  src/run/output_folder.cpp
   src/run/output_schedule.cpp
   src/run/resume_position.cpp
   src/run/stopping_rule.cpp

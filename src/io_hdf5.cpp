@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 
 #include "grainstate/io.hpp"
@@ -12,7 +13,9 @@ namespace gs {
 namespace {
 
 constexpr const char* kFormat = "grainstate-state";
-constexpr int kVersion = 2;                // what the writers write
+constexpr int kVersion = 3;                // what the writers write
+constexpr int kFirstChecksumVersion = 3;   // from this version on every dataset carries its checksum
+constexpr const char* kChecksum = "checksum";
 constexpr int kOldestStateVersion = 1;     // the oldest state layout read_state still reads
 constexpr int kOldestCheckpointVersion = 2;  // the oldest checkpoint layout read_checkpoint still reads
 
@@ -42,6 +45,30 @@ hid_t h5type<std::int64_t>() { return H5T_NATIVE_INT64; }
 template <>
 hid_t h5type<char>() { return H5T_NATIVE_CHAR; }
 
+// FNV-1a (64 bit) of the values' bytes, each value little-endian: the same on every machine.
+template <class T>
+std::uint64_t checksum(const T* data, std::size_t count) {
+  const std::uint16_t probe = 1;
+  const bool little = *reinterpret_cast<const unsigned char*>(&probe) == 1;
+  std::uint64_t h = 14695981039346656037ull;
+  unsigned char b[sizeof(T)];
+  for (std::size_t i = 0; i < count; ++i) {
+    std::memcpy(b, data + i, sizeof(T));
+    for (std::size_t k = 0; k < sizeof(T); ++k) {
+      h ^= b[little ? k : sizeof(T) - 1 - k];
+      h *= 1099511628211ull;
+    }
+  }
+  return h;
+}
+
+void write_checksum(hid_t ds, std::uint64_t sum, const char* name) {
+  Handle space{H5Screate(H5S_SCALAR), H5Sclose};
+  Handle attr{H5Acreate2(ds, kChecksum, H5T_STD_U64LE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose};
+  if (attr < 0 || H5Awrite(attr, H5T_NATIVE_UINT64, &sum) < 0)
+    throw IoError(fmt::format("cannot write the checksum of dataset '{}'", name));
+}
+
 template <class T>
 void write_dataset(hid_t group, const char* name, const T* data, hsize_t rows, hsize_t cols) {
   hsize_t dims[2] = {rows, cols};
@@ -49,6 +76,7 @@ void write_dataset(hid_t group, const char* name, const T* data, hsize_t rows, h
   Handle ds{H5Dcreate2(group, name, h5type<T>(), space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose};
   if (ds < 0) throw IoError(fmt::format("cannot create dataset '{}'", name));
   if (rows * cols > 0) check(H5Dwrite(ds, h5type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), name);
+  write_checksum(ds, checksum(data, rows * cols), name);
 }
 
 void write_string_attr(hid_t obj, const char* name, const std::string& value) {
@@ -71,6 +99,7 @@ void write_text(hid_t file, const char* name, const std::string& value) {
   Handle ds{H5Dcreate2(group, name, H5T_NATIVE_CHAR, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose};
   if (ds < 0) throw IoError(fmt::format("cannot create dataset 'text/{}'", name));
   if (n > 0) check(H5Dwrite(ds, H5T_NATIVE_CHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, value.data()), name);
+  write_checksum(ds, checksum(value.data(), value.size()), name);
 }
 
 template <class T>
@@ -100,8 +129,31 @@ class Reader {
     std::vector<T> out(dims[0] * cols);
     if (!out.empty() && H5Dread(ds, h5type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
       fail("cannot read dataset '" + name + "' (truncated file?)");
+    verify_checksum(ds, name, checksum(out.data(), out.size()));
     if (rows_out) *rows_out = dims[0];
     return out;
+  }
+
+  // A dataset's checksum attribute must match its values; version 3 files have one on every dataset (older
+  // ones none).
+  void verify_checksum(hid_t ds, const std::string& name, std::uint64_t sum) const {
+    if (H5Aexists(ds, kChecksum) <= 0) {
+      if (file_version() >= kFirstChecksumVersion) fail("dataset '" + name + "' has no checksum (corrupt?)");
+      return;
+    }
+    Handle attr{H5Aopen(ds, kChecksum, H5P_DEFAULT), H5Aclose};
+    std::uint64_t stored = 0;
+    if (attr < 0 || H5Aread(attr, H5T_NATIVE_UINT64, &stored) < 0)
+      fail("cannot read the checksum of dataset '" + name + "' (corrupt?)");
+    if (stored != sum)
+      fail(fmt::format("dataset '{}' does not match its checksum (stored {:016x}, its values give {:016x}): the "
+                       "file is corrupt",
+                       name, stored, sum));
+  }
+
+  int file_version() const {
+    if (version_ < 0) version_ = scalar_attr<int>("version");
+    return version_;
   }
 
   // A dataset that must have `rows` rows.
@@ -121,7 +173,7 @@ class Reader {
 
   // A text: the dataset text/NAME from version 2 on, the attribute NAME in version 1; empty where absent.
   std::string text(const char* name) const {
-    if (scalar_attr<int>("version") < 2) return string_attr(name, false);
+    if (file_version() < 2) return string_attr(name, false);
     const std::string path = std::string("text/") + name;
     if (H5Lexists(file_, "text", H5P_DEFAULT) <= 0 || H5Lexists(file_, path.c_str(), H5P_DEFAULT) <= 0) return {};
     hsize_t n = 0;
@@ -136,6 +188,8 @@ class Reader {
     }
     Handle attr{H5Aopen(file_, name, H5P_DEFAULT), H5Aclose};
     Handle type{H5Aget_type(attr), H5Tclose};
+    if (H5Tget_class(type) != H5T_STRING) fail(std::string("attribute '") + name + "' is not a string");
+    if (H5Tis_variable_str(type) > 0) return variable_string_attr(attr, name);
     const std::size_t n = H5Tget_size(type);
     std::string s(n, '\0');
     Handle mem{H5Tcopy(H5T_C_S1), H5Tclose};
@@ -143,6 +197,19 @@ class Reader {
     H5Tset_strpad(mem, H5T_STR_NULLPAD);
     if (H5Aread(attr, mem, s.data()) < 0) fail(std::string("cannot read attribute '") + name + "'");
     while (!s.empty() && s.back() == '\0') s.pop_back();
+    return s;
+  }
+
+  // A string attribute written with variable length (as h5py writes Python strings).
+  std::string variable_string_attr(hid_t attr, const char* name) const {
+    Handle space{H5Aget_space(attr), H5Sclose};
+    if (H5Sget_simple_extent_npoints(space) != 1) fail(std::string("attribute '") + name + "' is not one string");
+    Handle mem{H5Tcopy(H5T_C_S1), H5Tclose};
+    H5Tset_size(mem, H5T_VARIABLE);
+    char* value = nullptr;
+    if (H5Aread(attr, mem, &value) < 0) fail(std::string("cannot read attribute '") + name + "'");
+    std::string s = value ? value : "";
+    H5free_memory(value);
     return s;
   }
 
@@ -178,6 +245,7 @@ class Reader {
  private:
   hid_t file_;
   std::string path_;
+  mutable int version_ = -1;  // the file's, once read
 };
 
 }  // namespace
@@ -491,7 +559,9 @@ void validate_state(const Reader& r, const Snapshot& s) {
 }
 }  // namespace
 
-Snapshot read_state(const std::string& path, StateFileInfo* info) {
+namespace {
+// A state file opened for reading, its format and version checked.
+hid_t open_state(const std::string& path) {
   quiet_hdf5();
   if (!std::filesystem::exists(path)) throw IoError(fmt::format("state file '{}' does not exist", path));
   if (H5Fis_hdf5(path.c_str()) <= 0)
@@ -499,17 +569,31 @@ Snapshot read_state(const std::string& path, StateFileInfo* info) {
   Handle file{H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose};
   if (file < 0) throw IoError(fmt::format("cannot open state file '{}' (truncated or corrupt?)", path));
   Reader r(file, path);
-  if (r.string_attr("format") != kFormat) r.fail("not a grainstate state (attribute 'format')");
+  if (r.string_attr("format") != kFormat) r.fail(fmt::format("not a grainstate state (attribute 'format' is not \"{}\")", kFormat));
   r.version(kOldestStateVersion, "state files");  // the state layout is the same in every version
+  const hid_t id = file.id;
+  file.id = -1;  // the caller's now
+  return id;
+}
 
+StateFileInfo read_info(const Reader& r) {
+  return {r.text("scene_toml"), r.text("parameters"), r.string_attr("stage", false)};
+}
+}  // namespace
+
+StateFileInfo read_state_info(const std::string& path) {
+  const Handle file{open_state(path), H5Fclose};
+  return read_info(Reader(file, path));
+}
+
+Snapshot read_state(const std::string& path, StateFileInfo* info) {
+  const Handle file{open_state(path), H5Fclose};
+  Reader r(file, path);
   Snapshot s;
   s.state.time = r.scalar_attr<double>("time");
   s.state.step = r.scalar_attr<std::int64_t>("step");
-  if (info) {
-    info->stage = r.string_attr("stage", false);
-    info->scene_toml = r.text("scene_toml");
-    info->parameters = r.text("parameters");
-  }
+  const StateFileInfo texts = read_info(r);  // read (and their checksums verified) even when not wanted
+  if (info) *info = texts;
   hsize_t rows = 0;
   auto L = r.dataset<double>("cell/length", 1, &rows);
   auto rate = r.dataset<double>("cell/rate", 1, &rows);

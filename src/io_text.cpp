@@ -1,8 +1,11 @@
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include "grainstate/io.hpp"
 
@@ -16,16 +19,56 @@ void write_text_file(const std::string& path, const std::string& text) {
     out << text;
     if (!out) throw IoError(fmt::format("write to '{}' failed", tmp));
   }
-  std::filesystem::rename(tmp, path);
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp);
+    throw IoError(fmt::format("cannot write '{}': {}", path, ec.message()));
+  }
 }
+
+namespace {
+void write_header(std::FILE* f, const std::vector<std::string>& columns) {
+  for (std::size_t k = 0; k < columns.size(); ++k) std::fprintf(f, "%s%s", k ? "," : "", columns[k].c_str());
+  std::fprintf(f, "\n");
+}
+
+// The bytes of `text` (a CSV log) to keep: the header line, then the whole rows of `fields` fields whose
+// first one is at most `last_step`, up to the first that is not; 0 when the header itself is incomplete.
+std::size_t rows_to_keep(const std::string& text, std::size_t fields, std::int64_t last_step) {
+  std::size_t end = text.find('\n');
+  if (end == std::string::npos) return 0;
+  std::size_t keep = end + 1;
+  while (keep < text.size()) {
+    end = text.find('\n', keep);
+    if (end == std::string::npos) break;  // cut short
+    const std::string row = text.substr(keep, end - keep);
+    if (static_cast<std::size_t>(std::count(row.begin(), row.end(), ',')) + 1 != fields) break;
+    char* stop = nullptr;
+    const double step = std::strtod(row.c_str(), &stop);
+    if (stop == row.c_str() || *stop != ',' || step > static_cast<double>(last_step)) break;
+    keep = end + 1;
+  }
+  return keep;
+}
+}  // namespace
 
 CsvLog::CsvLog(const std::string& path, const std::vector<std::string>& columns, bool append) {
   const bool header = !append || !std::filesystem::exists(path);
   f_ = std::fopen(path.c_str(), append ? "a" : "w");
   if (!f_) throw IoError(fmt::format("cannot write '{}'", path));
-  if (!header) return;
-  for (std::size_t k = 0; k < columns.size(); ++k) std::fprintf(f_, "%s%s", k ? "," : "", columns[k].c_str());
-  std::fprintf(f_, "\n");
+  if (header) write_header(f_, columns);
+}
+CsvLog::CsvLog(const std::string& path, const std::vector<std::string>& columns, std::int64_t last_step) {
+  std::size_t keep = 0;
+  if (std::ifstream in{path, std::ios::binary}) {
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    keep = rows_to_keep(text, columns.size(), last_step);
+  }
+  if (keep > 0) std::filesystem::resize_file(path, keep);
+  f_ = std::fopen(path.c_str(), keep > 0 ? "a" : "w");
+  if (!f_) throw IoError(fmt::format("cannot write '{}'", path));
+  if (keep == 0) write_header(f_, columns);
 }
 CsvLog::~CsvLog() {
   if (f_) std::fclose(f_);

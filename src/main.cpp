@@ -1,11 +1,12 @@
 // grainstate command line:
-//   grainstate run SCENE --out DIR [--set KEY=VALUE]... [--backend B] [--threads N] [--resume CKPT] [--quiet]
+//   grainstate run SCENE --out DIR [--set KEY=VALUE]... [--backend B] [--threads N] [--resume CKPT] [--overwrite]
+//                  [--quiet]
 //   grainstate analyze STATE.h5 [--friction MU] [--q6-cutoff X] [--q6-bond X] [--q6-bonds N]
 //   grainstate moduli STATE.h5 [--tangential auto|on|off] [--prestress] [--sliding stick|free] [--probe]
 //   grainstate export-lammps STATE.h5 OUT.data
 //   grainstate backends
 //   grainstate campaign CAMPAIGN.toml --out DIR [--jobs J] [--threads T] / grainstate report DIR (docs/campaign.md)
-// Exit codes: 0 success, 1 bad input (scene, options, files), 2 the run failed (blow-up, a cell squeezed below
+// Exit codes: 0 success, 1 bad input (scene, options, files; a usage error too), 2 the run failed (blow-up, a cell squeezed below
 // twice the interaction range), 3 internal error.
 #include <CLI/CLI.hpp>
 #include <Kokkos_Core.hpp>
@@ -19,6 +20,8 @@
 #include <optional>
 
 #include "campaign/cli.hpp"
+#include "run/output_folder.hpp"
+#include "scene/compare.hpp"
 #include "grainstate/io.hpp"
 #include "grainstate/kernels/errors.hpp"
 #include "grainstate/probe.hpp"
@@ -64,7 +67,7 @@ StateMaterial state_material(const gs::StateFileInfo& info, const std::string& p
 struct RunArgs {
   std::string scene_path, out_dir, backend, resume;
   std::vector<std::string> overrides;
-  bool quiet = false;
+  bool quiet = false, overwrite = false;
 };
 CLI::App* add_run(CLI::App& app, RunArgs& a, int& threads) {
   auto* run = app.add_subcommand("run", "run a scene file");
@@ -77,11 +80,22 @@ CLI::App* add_run(CLI::App& app, RunArgs& a, int& threads) {
   run->add_option("--resume", a.resume,
                   "continue an interrupted run of the same scene from its checkpoint (DIR/checkpoint.h5), bit for bit "
                   "on the same backend and thread count");
+  run->add_flag("--overwrite", a.overwrite,
+                "--out may hold another run's outputs: they are removed (only the files a run writes) before this "
+                "run writes its own");
   return run;
 }
-// --out must name a folder that can be made: not empty, not a file, not a dangling link.
-void check_out_dir(const std::string& dir) {
+// Whether `checkpoint` lies in the folder `dir`.
+bool inside(const std::string& checkpoint, const std::string& dir) {
   namespace fs = std::filesystem;
+  std::error_code ec;
+  return fs::equivalent(fs::absolute(checkpoint).parent_path(), dir, ec);
+}
+
+// --out must name a folder that can be made: not empty, not a file, not a dangling link.
+void check_out_dir(const RunArgs& a) {
+  namespace fs = std::filesystem;
+  const std::string& dir = a.out_dir;
   if (dir.empty()) throw gs::SceneError("--out is empty: give the output folder");
   const fs::path p(dir);
   std::error_code ec;
@@ -89,6 +103,42 @@ void check_out_dir(const std::string& dir) {
     throw gs::SceneError(fmt::format("--out '{}' is a link to nothing", dir));
   if (fs::exists(p, ec) && !fs::is_directory(p, ec))
     throw gs::SceneError(fmt::format("--out '{}' exists and is not a folder", dir));
+}
+
+// --out must not hold another run's outputs, unless --overwrite clears them or --resume continues the run whose
+// folder it is.
+void check_out_dir_is_free(const RunArgs& a) {
+  const std::string& dir = a.out_dir;
+  const bool own_folder = !a.resume.empty() && inside(a.resume, dir);
+  if (own_folder && a.overwrite)
+    throw gs::SceneError(fmt::format("--overwrite would remove the checkpoint '{}' that --resume continues from; "
+                                     "resume without --overwrite",
+                                     a.resume));
+  if (own_folder || a.overwrite) return;
+  const auto outputs = gs::run::run_outputs_in(dir);
+  if (!outputs.empty())
+    throw gs::SceneError(fmt::format("--out '{}' holds the outputs of another run (e.g. '{}'): give a new folder, "
+                                     "or --overwrite to remove them (only the files a run writes)",
+                                     dir, outputs.front().string()));
+}
+
+// A resumed run must have the scene its checkpoint was written with, key by key after the overrides (the
+// keys gs::may_differ_on_resume names excepted).
+void check_resumed_scene(const std::string& checkpoint, const gs::Scene& scene) {
+  const gs::StateFileInfo info = gs::read_state_info(checkpoint);
+  if (info.scene_toml.empty())
+    throw gs::IoError(fmt::format("checkpoint '{}' holds no scene to compare this one with", checkpoint));
+  const gs::Scene written = gs::parse_scene(info.scene_toml, fmt::format("the scene stored in '{}'", checkpoint));
+  std::string changed;
+  for (const auto& d : gs::scene_differences(written, scene))
+    if (!gs::may_differ_on_resume(d.key))
+      changed += fmt::format("{}{} ({} in the checkpoint, {} now)", changed.empty() ? "" : "; ", d.key,
+                             d.before.substr(0, 80), d.after.substr(0, 80));
+  if (!changed.empty())
+    throw gs::SceneError(fmt::format(
+        "--resume '{}': the scene differs from the one the checkpoint was written with: {}. Resume with the same "
+        "scene and --set overrides, or start a new run from a state with sample.from",
+        checkpoint, changed));
 }
 
 // A backend this build does not have is bad input (the scene's numerics.backend or --backend).
@@ -103,16 +153,17 @@ void check_backend(const std::string& name, bool from_scene) {
 }
 
 int run_command(const RunArgs& a) {
-  check_out_dir(a.out_dir);
+  check_out_dir(a);
   const gs::Scene scene = gs::load_scene(a.scene_path, a.overrides);
   check_backend(a.backend.empty() ? scene.numerics.backend : a.backend, a.backend.empty());
-  if (std::filesystem::exists(a.out_dir + "/state.h5") && !a.quiet)
-    fmt::print(stderr, "note: '{}' holds an earlier run; its files will be replaced\n", a.out_dir);
+  check_out_dir_is_free(a);
+  if (!a.resume.empty()) check_resumed_scene(a.resume, scene);
   gs::RunOptions opt;
   opt.out_dir = a.out_dir;
   opt.progress = !a.quiet;
   opt.backend = a.backend;
   opt.resume = a.resume;
+  opt.overwrite = a.overwrite;
   const auto res = gs::run_scene(scene, opt);
   fmt::print("{}: phi {:.4f}  z* {:.3f}  x0 {:.2f} %  P {:.4g} Pa  equilibrium {}  steps {}  {:.1f} s\n",
              scene.name, res.measurements.solid_fraction, res.measurements.backbone.z_star,
@@ -221,6 +272,8 @@ CLI::App* add_export(CLI::App& app, ExportArgs& a) {
   return export_lammps;
 }
 int export_command(const ExportArgs& a) {
+  if (std::filesystem::is_directory(a.out))
+    throw gs::IoError(fmt::format("'{}' is a folder: give the LAMMPS data file to write", a.out));
   gs::write_lammps_data(a.out, gs::read_state(a.in));
   fmt::print("wrote {} ({})\n", a.out, "atom_style sphere; read_data it in LAMMPS");
   return 0;
@@ -268,8 +321,8 @@ int main(int argc, char** argv) {
 
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+  } catch (const CLI::ParseError& e) {  // --help and --version: 0; any usage error is bad input
+    return app.exit(e) == 0 ? 0 : 1;
   }
   if (campaigns->selected()) return campaigns->execute();
 

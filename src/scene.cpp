@@ -309,13 +309,22 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
   const toml::array* arr = n->as_array();
   if (!arr || arr->empty() || !arr->is_array_of_tables())
     throw SceneError(fmt::format("{}: 'stages' must be a non-empty array of tables ([[stages]])", origin));
-  for (std::size_t k = 0; k < arr->size(); ++k) parse_stage(*arr->get(k)->as_table(), k, origin, s.stages);
-  std::set<std::string> names;
-  for (const auto& st : s.stages)
-    if (!names.insert(st.name).second)
-      throw SceneError(fmt::format("{}: two stages are named '{}' (a sweep's repeated pressure, or a repeated "
-                                   "stages.N.name): stage names must be unique, they name the state files",
-                                   origin, st.name));
+  std::vector<std::size_t> entry;  // the [[stages]] entry of each stage (a pressure list makes several)
+  for (std::size_t k = 0; k < arr->size(); ++k) {
+    parse_stage(*arr->get(k)->as_table(), k, origin, s.stages);
+    entry.resize(s.stages.size(), k);
+  }
+  std::map<std::string, std::size_t> names;
+  for (std::size_t i = 0; i < s.stages.size(); ++i) {
+    const auto [first, fresh] = names.emplace(s.stages[i].name, entry[i]);
+    if (fresh) continue;
+    const std::size_t a = first->second, b = entry[i];
+    throw SceneError(fmt::format("{}: two stages are named '{}' ({}): stage names must be unique, they name the "
+                                 "state files",
+                                 origin, s.stages[i].name,
+                                 a == b ? fmt::format("stages.{}.pressure repeats a pressure", a)
+                                        : fmt::format("stages.{}.name and stages.{}.name", a, b)));
+  }
   return s;
 }
 

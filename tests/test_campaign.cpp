@@ -45,17 +45,7 @@ std::string read_text(const fs::path& p) {
   return ss.str();
 }
 
-struct CliResult {
-  int code;
-  std::string err;
-};
-// The CLI with `args` (after optional `prefix`, e.g. mpirun), stderr captured.
-CliResult cli(const std::string& args, const std::string& prefix = "") {
-  const fs::path errf = gs::testing::scratch_path("gs_campaign_err.txt");
-  const std::string cmd = prefix + std::string(GRAINSTATE_CLI) + " " + args + " > /dev/null 2> " + errf.string();
-  const int rc = std::system(cmd.c_str());
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, read_text(errf)};
-}
+using gs::testing::run_cli;
 
 // A summary without the keys that measure the machine rather than the run (at any depth).
 json comparable(json j) {
@@ -88,18 +78,20 @@ struct Reference {
     file = root / "small.toml";
     std::ofstream(file) << small_campaign();
     singles = root / "singles";
-    const std::string a = kScenes + "procedure_A.toml --threads 1 --quiet --set sample.particles=150 "
-                          "stages.0.max_steps=2000 output.progress_seconds=0 sample.seed=";
     for (int seed = 1; seed <= 3; ++seed)
-      EXPECT_EQ(cli("run " + a + std::to_string(seed) + " --out " + (singles / kRuns[seed - 1]).string()).code, 0);
+      EXPECT_EQ(run_cli({"run", kScenes + "procedure_A.toml", "--threads", "1", "--quiet", "--out",
+                         (singles / kRuns[seed - 1]).string(), "--set", "sample.particles=150", "stages.0.max_steps=2000",
+                         "output.progress_seconds=0", "sample.seed=" + std::to_string(seed)})
+                    .code,
+                0);
     // --out before --set: --set takes every argument after it
-    EXPECT_EQ(cli("run " + kScenes + "sweep.toml --out " + (singles / "sweep_seed1").string() +
-                  " --threads 1 --quiet --set 'stages.0.pressure=[1e4, 1e5]' stages.0.max_steps=1000 sample.from=" +
-                  (singles / "A_seed1" / "state.h5").string())
+    EXPECT_EQ(run_cli({"run", kScenes + "sweep.toml", "--out", (singles / "sweep_seed1").string(), "--threads", "1",
+                       "--quiet", "--set", "stages.0.pressure=[1e4, 1e5]", "stages.0.max_steps=1000",
+                       "sample.from=" + (singles / "A_seed1" / "state.h5").string()})
                   .code,
               0);
     local = root / "local";
-    const auto r = cli("campaign " + file.string() + " --out " + local.string() + " --jobs 2 --threads 1 --quiet");
+    const auto r = run_cli({"campaign", file.string(), "--out", local.string(), "--jobs", "2", "--threads", "1", "--quiet"});
     EXPECT_EQ(r.code, 0) << r.err;
   }
   ~Reference() { fs::remove_all(root); }
@@ -127,9 +119,10 @@ TEST(Campaign, MpiRanksGiveTheSummariesOfSingleRunsAndRespectDependencies) {
   if (!gs::campaign::built_with_mpi()) GTEST_SKIP() << "this grainstate was built without MPI";
   if (std::system("command -v mpirun > /dev/null 2>&1") != 0) GTEST_SKIP() << "no mpirun on the PATH";
   const fs::path out = reference().root / "mpi";
-  const auto r = cli("campaign " + reference().file.string() + " --out " + out.string() + " --threads 1 --quiet",
-                     "OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1 "
-                     "mpirun -n 3 --oversubscribe ");
+  const auto r = run_cli({"campaign", reference().file.string(), "--out", out.string(), "--threads", "1", "--quiet"},
+                         {{"mpirun", "-n", "3", "--oversubscribe"},
+                          {"OMPI_ALLOW_RUN_AS_ROOT=1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1",
+                           "OMPI_MCA_rmaps_base_oversubscribe=1"}});
   ASSERT_EQ(r.code, 0) << r.err;
   expect_summaries_match_singles(out);
   auto runs = runs_of(out);
@@ -166,7 +159,7 @@ TEST(Campaign, KilledAndRestartedCompletesOnlyWhatIsMissing) {
   ASSERT_TRUE(finished.count("A_seed1"));
   EXPECT_LT(finished.size(), 4u) << "the campaign ended before it was killed";
 
-  const auto r = cli("campaign " + reference().file.string() + " --out " + out.string() + " --jobs 1 --threads 1 --quiet");
+  const auto r = run_cli({"campaign", reference().file.string(), "--out", out.string(), "--jobs", "1", "--threads", "1", "--quiet"});
   ASSERT_EQ(r.code, 0) << r.err;
   for (const auto& [name, mtime] : finished) EXPECT_EQ(fs::last_write_time(out / "runs" / name / "summary.json"), mtime) << name;
   auto runs = runs_of(out);
@@ -187,7 +180,7 @@ TEST(Campaign, AFailedRunIsRecordedAndDoesNotStopTheOthers) {
                                    "[[runs]]\nname = \"after\"\nfrom = \"tiny\"\nscene = \"" + kScenes + "sweep.toml\"\n"
                                    "[[runs]]\nname = \"ok\"\nscene = \"" + kScenes + "procedure_A.toml\"\n"
                                    "set = [\"sample.particles=100\", \"stages.0.max_steps=500\"]\n";
-  const auto r = cli("campaign " + (dir / "c.toml").string() + " --out " + (dir / "out").string() + " --quiet");
+  const auto r = run_cli({"campaign", (dir / "c.toml").string(), "--out", (dir / "out").string(), "--quiet"});
   EXPECT_EQ(r.code, 2) << r.err;
   auto runs = runs_of(dir / "out");
   EXPECT_EQ(runs["tiny"]["state"], "failed");
@@ -253,7 +246,7 @@ class BadCampaign : public ::testing::Test {
   // Runs a campaign file made of `text`; expects exit 1, `needle` in the message, no output folder.
   void expect_error(const std::string& text, const std::string& needle) {
     std::ofstream(dir_ / "c.toml") << text;
-    const auto r = cli("campaign " + (dir_ / "c.toml").string() + " --out " + (dir_ / "out").string());
+    const auto r = run_cli({"campaign", (dir_ / "c.toml").string(), "--out", (dir_ / "out").string()});
     EXPECT_EQ(r.code, 1) << r.err;
     EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir_ / "out"));
@@ -272,7 +265,7 @@ TEST_F(BadCampaign, Cycle) {
 }
 TEST_F(BadCampaign, BadOverrideNamesTheRunAndKey) {
   expect_error(group("A", "[runs.matrix]\n\"sample.particels\" = [100, 200]\n"), "sample.particels");
-  const auto err = cli("campaign " + (dir_ / "c.toml").string() + " --out " + (dir_ / "out").string()).err;
+  const auto err = run_cli({"campaign", (dir_ / "c.toml").string(), "--out", (dir_ / "out").string()}).err;
   EXPECT_NE(err.find("A_particels100"), std::string::npos) << err;
 }
 TEST_F(BadCampaign, BadValueInASetOfOneRun) {

@@ -1,12 +1,16 @@
 // Checkpoint and state files: a checkpoint round-trips every field of the engine's state through its HDF5
-// layout, and the format version is checked (older state files read, older checkpoints are refused with a
-// message naming the versions).
+// layout; the format version is checked (older state files read, older checkpoints are refused with a
+// message naming the versions); a bit flipped in any dataset fails its checksum.
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
 #include <filesystem>
+#include <fstream>
 #include <functional>
+#include <iterator>
+#include <random>
 #include <string>
+#include <vector>
 
 #include "grainstate/io.hpp"
 #include "grainstate/kernels/engine.hpp"
@@ -123,16 +127,130 @@ TEST(CheckpointFile, OlderStateFilesReadAndOlderCheckpointsAreRefusedByVersion) 
   set_version(state, 1);
   EXPECT_EQ(gs::read_state(state).state.particles.position, snap.state.particles.position)
       << "version 1 state files read";
-  set_version(state, 3);
+  set_version(state, 4);
   const std::string newer = error_of([&] { gs::read_state(state); });
-  EXPECT_NE(newer.find("version 3"), std::string::npos) << newer;
-  EXPECT_NE(newer.find("versions 1 to 2"), std::string::npos) << newer;
+  EXPECT_NE(newer.find("version 4"), std::string::npos) << newer;
+  EXPECT_NE(newer.find("versions 1 to 3"), std::string::npos) << newer;
 
   set_version(ck, 1);
   EXPECT_NO_THROW(gs::read_state(ck)) << "its state part still reads";
   const std::string older = error_of([&] { gs::read_checkpoint(ck, nullptr); });
   EXPECT_NE(older.find("version 1"), std::string::npos) << older;
-  EXPECT_NE(older.find("version 2"), std::string::npos) << older;
+  EXPECT_NE(older.find("versions 2 to 3"), std::string::npos) << older;
+  fs::remove_all(dir);
+}
+
+// Every dataset of a file: its path.
+std::vector<std::string> datasets_of(hid_t file) {
+  std::vector<std::string> out;
+  H5Ovisit(
+      file, H5_INDEX_NAME, H5_ITER_NATIVE,
+      [](hid_t, const char* name, const H5O_info_t* info, void* data) -> herr_t {
+        if (info->type == H5O_TYPE_DATASET) static_cast<std::vector<std::string>*>(data)->push_back(name);
+        return 0;
+      },
+      &out);
+  return out;
+}
+
+// A frictional checkpoint (every kind of dataset a file can hold) of a squeezed gas.
+std::string write_frictional_checkpoint(const fs::path& dir) {
+  auto c = gs::testing::squeezed_gas_config("serial");
+  c.material.friction = 0.3;
+  auto e = gs::make_engine(gs::testing::squeezed_gas(100, 5), c);
+  e->advance(50);
+  const std::string path = (dir / "checkpoint.h5").string();
+  gs::write_checkpoint(path, e->checkpoint(), e->snapshot(), {"[sample]\n", "{}", "A"}, {0, 0, "{}"});
+  return path;
+}
+
+// One bit flipped in the stored values of any dataset: reading fails, naming the file, the dataset and its
+// checksum.
+TEST(CheckpointFile, AFlippedBitInAnyDatasetFailsItsChecksum) {
+  const fs::path dir = gs::testing::scratch_path("gs_checksum_flips");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string good = write_frictional_checkpoint(dir);
+  std::vector<std::pair<std::string, haddr_t>> where;  // dataset, file offset of its values
+  std::vector<hsize_t> bytes;
+  {
+    const hid_t f = H5Fopen(good.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    for (const auto& name : datasets_of(f)) {
+      const hid_t ds = H5Dopen2(f, name.c_str(), H5P_DEFAULT);
+      const haddr_t at = H5Dget_offset(ds);
+      const hsize_t n = H5Dget_storage_size(ds);
+      if (at != HADDR_UNDEF && n > 0) {
+        where.push_back({name, at});
+        bytes.push_back(n);
+      }
+      H5Dclose(ds);
+    }
+    H5Fclose(f);
+  }
+  ASSERT_GE(where.size(), 20u) << "datasets with values";
+  std::ifstream in(good, std::ios::binary);
+  const std::string original((std::istreambuf_iterator<char>(in)), {});
+  std::mt19937_64 rng(11);
+  const std::string bad = (dir / "flipped.h5").string();
+  for (std::size_t k = 0; k < where.size(); ++k) {
+    for (int trial = 0; trial < 3; ++trial) {
+      std::string b = original;
+      b[where[k].second + rng() % bytes[k]] ^= static_cast<char>(1u << (rng() % 8));
+      std::ofstream(bad, std::ios::binary | std::ios::trunc) << b;
+      gs::RunPosition pos;
+      const std::string err = error_of([&] { gs::read_checkpoint(bad, &pos); });
+      EXPECT_NE(err.find("flipped.h5"), std::string::npos) << where[k].first << ": " << err;
+      EXPECT_NE(err.find("'" + where[k].first + "'"), std::string::npos) << where[k].first << ": " << err;
+      EXPECT_NE(err.find("checksum"), std::string::npos) << where[k].first << ": " << err;
+    }
+  }
+  fs::remove_all(dir);
+}
+
+// Files written before checksums (version 2) read; a version 3 file whose checksum is gone is refused.
+TEST(CheckpointFile, FilesWithoutChecksumsReadAsVersionTwoOnly) {
+  const fs::path dir = gs::testing::scratch_path("gs_checksum_versions");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string path = write_frictional_checkpoint(dir);
+  {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    for (const auto& name : datasets_of(f)) EXPECT_GE(H5Adelete_by_name(f, name.c_str(), "checksum", H5P_DEFAULT), 0);
+    H5Fclose(f);
+  }
+  const std::string missing = error_of([&] { gs::read_checkpoint(path, nullptr); });
+  EXPECT_NE(missing.find("has no checksum"), std::string::npos) << missing;
+  set_version(path, 2);
+  EXPECT_EQ(error_of([&] { gs::read_checkpoint(path, nullptr); }), "");
+  EXPECT_EQ(error_of([&] { gs::read_state(path); }), "");
+  fs::remove_all(dir);
+}
+
+// The format attribute written as a variable-length string (as h5py writes one) reads.
+TEST(CheckpointFile, AVariableLengthFormatAttributeReads) {
+  const fs::path dir = gs::testing::scratch_path("gs_vlen_format");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string path = write_frictional_checkpoint(dir);
+  for (const char* format : {"grainstate-state", "something-else"}) {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    H5Adelete(f, "format");
+    const hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, H5T_VARIABLE);
+    const hid_t space = H5Screate(H5S_SCALAR);
+    const hid_t a = H5Acreate2(f, "format", type, space, H5P_DEFAULT, H5P_DEFAULT);
+    EXPECT_GE(H5Awrite(a, type, &format), 0);
+    H5Aclose(a);
+    H5Sclose(space);
+    H5Tclose(type);
+    H5Fclose(f);
+    const std::string err = error_of([&] { gs::read_state(path); });
+    if (std::string(format) == "grainstate-state") {
+      EXPECT_EQ(err, "");
+    } else {
+      EXPECT_NE(err.find("not a grainstate state"), std::string::npos) << err;
+    }
+  }
   fs::remove_all(dir);
 }
 

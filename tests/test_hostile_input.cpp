@@ -5,7 +5,6 @@
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
-
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
@@ -13,6 +12,7 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -24,50 +24,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Outcome {
-  bool exited = false;  // ended by itself (not by a signal or the time limit)
-  int code = -1;        // exit code, or the signal number when !exited
-  bool timed_out = false;
-  std::string err;
-};
+using gs::testing::CliOutcome;
 
-// Runs the CLI with `args` (no shell), stderr to a file, killed after `limit`.
-Outcome run_cli(const std::vector<std::string>& args, const fs::path& errf,
-                std::chrono::seconds limit = std::chrono::seconds(60)) {
-  std::vector<std::string> argv_s = {GRAINSTATE_CLI};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (!freopen("/dev/null", "w", stdout) || !freopen(errf.c_str(), "w", stderr)) _exit(127);
-    if (!freopen("/dev/null", "r", stdin)) _exit(127);
-    setenv("OMP_NUM_THREADS", "1", 1);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  Outcome o;
-  int status = 0;
-  const auto t0 = std::chrono::steady_clock::now();
-  while (waitpid(pid, &status, WNOHANG) == 0) {
-    if (std::chrono::steady_clock::now() - t0 > limit) {
-      kill(pid, SIGKILL);
-      waitpid(pid, &status, 0);
-      o.timed_out = true;
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  std::ifstream in(errf);
-  o.err.assign(std::istreambuf_iterator<char>(in), {});
-  if (!o.timed_out && WIFEXITED(status)) {
-    o.exited = true;
-    o.code = WEXITSTATUS(status);
-  } else if (WIFSIGNALED(status)) {
-    o.code = WTERMSIG(status);
-  }
-  return o;
+// The CLI on one OpenMP thread, killed after `limit`.
+CliOutcome cli(const std::vector<std::string>& args, std::chrono::seconds limit = std::chrono::seconds(60)) {
+  return gs::testing::run_cli(args, {{}, {"OMP_NUM_THREADS=1"}, limit});
 }
 
 bool empty_or_absent(const fs::path& dir) { return !fs::exists(dir) || (fs::is_directory(dir) && fs::is_empty(dir)); }
@@ -158,12 +119,12 @@ FuzzCase make_case(std::mt19937_64& rng) {
 bool names_something(const std::string& err, const std::string& scene) {
   if (err.find(scene) != std::string::npos) return true;
   for (const char* word : {"sample", "material", "numerics", "equilibrium", "stages", "output", "name", "--set",
-                           "--out", "backend", "'"})
+                           "--out", "--threads", "--no-such-option", "backend", "'"})
     if (err.find(word) != std::string::npos) return true;
   return false;
 }
 
-void check_outcome(const Outcome& o, const fs::path& out, const std::string& scene, const std::string& what) {
+void check_outcome(const CliOutcome& o, const fs::path& out, const std::string& scene, const std::string& what) {
   ASSERT_TRUE(o.exited) << what << (o.timed_out ? ": hung" : ": killed by signal " + std::to_string(o.code))
                         << "\n" << o.err;
   ASSERT_TRUE(o.code == 0 || o.code == 1 || o.code == 2) << what << ": exit " << o.code << "\n" << o.err;
@@ -199,7 +160,7 @@ TEST(HostileInput, SceneFuzzerNeverCrashesNorLosesOutput) {
     }
     std::string what = "case " + std::to_string(k);
     for (const auto& o : c.overrides) what += " --set " + o.substr(0, 80);
-    const auto o = run_cli(args, dir / "err.txt");
+    const auto o = cli(args);
     check_outcome(o, out, scene.string(), what);
   }
   fs::remove_all(dir);
@@ -241,7 +202,18 @@ TEST(HostileInput, KnownCasesEndWithTheRightCodeAndMessage) {
       {{"--out", "OUT", "--quiet", "--set", "stages.0.factor=1.1"}, 1, "stages.0.factor"},
       {{"--out", "OUT", "--quiet", "--set", "sample.particles=200", "numerics.time_step_factor=1.5",
         "stages.0.max_steps=20000"}, 2, "numerics.time_step_factor"},
+      {{"--out", "OUT", "--quiet", "--set", "sample.particles=200", "numerics.time_step_factor=1.2",
+        "stages.0.max_steps=20000"}, 2, "numerics.time_step_factor"},
+      {{"--out", "OUT", "--quiet", "--set", "sample.particles=200", "numerics.time_step_factor=2",
+        "stages.0.max_steps=20000"}, 2, "numerics.time_step_factor"},
       {{"--out", "OUT", "--quiet", "--set", sweep, "stages.0.max_steps=1"}, 0, ""},
+      {{"--out", "OUT", "--quiet", "--set", "stages.0.pressure=[1e4, 2e4, 1e4]", "stages.0.save_state=true"}, 1,
+       "stages.0.pressure"},
+      {{"--out", "OUT", "--quiet", "--set", "material.young_modulus=1e308"}, 1, "material.young_modulus"},
+      // usage errors are bad input
+      {{"--out", "OUT", "--quiet", "--no-such-option"}, 1, "--no-such-option"},
+      {{"--quiet", "--out"}, 1, "--out"},
+      {{"--out", "OUT", "--quiet", "--threads", "many"}, 1, "--threads"},
   };
   for (std::size_t k = 0; k < cases.size(); ++k) {
     const fs::path out = dir / "out";
@@ -250,20 +222,19 @@ TEST(HostileInput, KnownCasesEndWithTheRightCodeAndMessage) {
     for (const auto& a : cases[k].args) args.push_back(a == "OUT" ? out.string() : a);
     std::string what = "case " + std::to_string(k) + ":";
     for (const auto& a : cases[k].args) what += " " + a.substr(0, 60);
-    const auto o = run_cli(args, dir / "err.txt");
+    const auto o = cli(args);
     check_outcome(o, out, scene.string(), what);
     EXPECT_EQ(o.code, cases[k].code) << what << "\n" << o.err;
     EXPECT_NE(o.err.find(cases[k].named), std::string::npos) << what << "\n" << o.err;
   }
   EXPECT_FALSE(fs::exists(dir.parent_path() / "escaped.h5")) << "a stage name wrote outside --out";
   // an equilibrated state (its cell keeps a residual strain rate) exports to LAMMPS
-  const auto lmp = run_cli({"export-lammps", gs::testing::small_a_state_path(), (dir / "a.data").string()},
-                           dir / "err.txt");
+  const auto lmp = cli({"export-lammps", gs::testing::small_a_state_path(), (dir / "a.data").string()});
   EXPECT_EQ(lmp.code, 0) << lmp.err;
   EXPECT_TRUE(fs::exists(dir / "a.data"));
   // scene files that are not regular files: refused at once, named
   for (const std::string& bad : std::vector<std::string>{"/dev/zero", dir.string()}) {
-    const auto o = run_cli({"run", bad, "--out", (dir / "out").string()}, dir / "err.txt", std::chrono::seconds(20));
+    const auto o = cli({"run", bad, "--out", (dir / "out").string()}, std::chrono::seconds(20));
     ASSERT_TRUE(o.exited) << bad << (o.timed_out ? ": hung" : ": signal");
     EXPECT_EQ(o.code, 1) << bad << "\n" << o.err;
     EXPECT_NE(o.err.find("not a regular file"), std::string::npos) << bad << "\n" << o.err;
@@ -309,7 +280,7 @@ TEST(HostileInput, CorruptedStateFilesNeverCrash) {
          "stages.0.max_steps=50"}};
     for (const auto& args : commands) {
       fs::remove_all(out);
-      const auto o = run_cli(args, dir / "err.txt");
+      const auto o = cli(args);
       const std::string what = "file " + std::to_string(k) + " " + args[0];
       ASSERT_TRUE(o.exited) << what << (o.timed_out ? ": hung" : ": killed by signal " + std::to_string(o.code))
                             << "\n" << o.err;
@@ -319,6 +290,202 @@ TEST(HostileInput, CorruptedStateFilesNeverCrash) {
     fs::remove(bad);
   }
   fs::remove_all(dir);
+}
+
+}  // namespace
+
+namespace {
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+// The CLI started in the background (stdout and stderr discarded), on one thread.
+pid_t spawn_cli(const std::vector<std::string>& args) {
+  std::vector<std::string> argv_s = {GRAINSTATE_CLI};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (!freopen("/dev/null", "w", stdout) || !freopen("/dev/null", "w", stderr)) _exit(127);
+    setenv("OMP_NUM_THREADS", "1", 1);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+// log.csv after SIGKILL and --resume: row for row the log of a run that was not interrupted, every row whole.
+TEST(HostileInput, LogAfterAKillAndResumeIsTheUninterruptedOne) {
+  const fs::path dir = gs::testing::scratch_path("gs_kill_resume");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::vector<std::string> run = {"run", std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml",
+                                        "--backend", "serial", "--quiet", "--set", "sample.particles=200",
+                                        "stages.0.max_steps=40000", "output.checkpoint_interval=500",
+                                        "output.log_interval=200"};
+  auto with_out = [&](const fs::path& out, std::vector<std::string> extra = {}) {
+    std::vector<std::string> a = {run[0], run[1], "--out", out.string()};
+    a.insert(a.end(), extra.begin(), extra.end());
+    a.insert(a.end(), run.begin() + 2, run.end());
+    return a;
+  };
+  ASSERT_EQ(cli(with_out(dir / "whole")).code, 0);
+  const std::string whole = read_text(dir / "whole" / "log.csv");
+  for (int delay_ms : {0, 90, 230}) {
+    const fs::path out = dir / ("killed" + std::to_string(delay_ms));
+    const pid_t pid = spawn_cli(with_out(out));
+    // kill it some time after its first checkpoint, mid-run
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!fs::exists(out / "checkpoint.h5") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (WIFEXITED(status)) {  // finished before the kill: nothing to check
+      ADD_FAILURE() << "the run finished before it was killed (" << delay_ms << " ms)";
+      continue;
+    }
+    const auto resumed = cli(with_out(out, {"--resume", (out / "checkpoint.h5").string()}));
+    ASSERT_EQ(resumed.code, 0) << resumed.err;
+    const std::string log = read_text(out / "log.csv");
+    std::istringstream rows(log);
+    std::string header, row;
+    std::getline(rows, header);
+    const auto fields = std::count(header.begin(), header.end(), ',');
+    while (std::getline(rows, row)) EXPECT_EQ(std::count(row.begin(), row.end(), ','), fields) << row;
+    EXPECT_EQ(log, whole) << "killed after " << delay_ms << " ms";
+  }
+  fs::remove_all(dir);
+}
+
+// A run into the folder of another run is refused unless --overwrite, which removes that run's outputs (and
+// only those); --resume continues in its own folder.
+TEST(HostileInput, AReusedOutputFolderIsRefusedOrOverwritten) {
+  const fs::path dir = gs::testing::scratch_path("gs_reused_out");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path scene = dir / "scene.toml", out = dir / "out";
+  std::ofstream(scene) << kBase;
+  auto run = [&](std::vector<std::string> extra) {
+    std::vector<std::string> a = {"run", scene.string(), "--out", out.string(), "--quiet"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return cli(a);
+  };
+  ASSERT_EQ(run({"--set", "output.vtk_interval=100", "stages.0.save_state=true"}).code, 0);
+  ASSERT_TRUE(fs::exists(out / "particles_00002.vtu"));
+  ASSERT_TRUE(fs::exists(out / "states" / "compress.h5"));
+  std::ofstream(out / "notes.txt") << "mine";
+  std::ofstream(out / "states" / "mine.txt") << "mine too";
+
+  const auto refused = run({});
+  EXPECT_EQ(refused.code, 1) << refused.err;
+  EXPECT_NE(refused.err.find(out.string()), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("--overwrite"), std::string::npos) << refused.err;
+  EXPECT_TRUE(fs::exists(out / "particles_00002.vtu")) << "a refused run changed the folder";
+
+  const auto overwritten = run({"--overwrite"});
+  EXPECT_EQ(overwritten.code, 0) << overwritten.err;
+  EXPECT_FALSE(fs::exists(out / "particles_00002.vtu")) << "the earlier run's frames stayed";
+  EXPECT_FALSE(fs::exists(out / "states" / "compress.h5")) << "the earlier run's states stayed";
+  EXPECT_TRUE(fs::exists(out / "state.h5"));
+  EXPECT_EQ(read_text(out / "notes.txt"), "mine") << "--overwrite removed a file a run does not write";
+  EXPECT_TRUE(fs::exists(out / "states" / "mine.txt"));
+
+  const auto resumed = run({"--resume", (out / "checkpoint.h5").string()});
+  EXPECT_EQ(resumed.code, 0) << "a run resumes in its own folder\n" << resumed.err;
+  const auto both = run({"--overwrite", "--resume", (out / "checkpoint.h5").string()});
+  EXPECT_EQ(both.code, 1) << both.err;
+  EXPECT_NE(both.err.find("--overwrite"), std::string::npos) << both.err;
+  EXPECT_TRUE(fs::exists(out / "checkpoint.h5"));
+  fs::remove_all(dir);
+}
+
+// --resume compares the resolved scene with the checkpoint's, key by key.
+TEST(HostileInput, ResumeWithAnotherSceneIsRefusedNamingTheKeys) {
+  const fs::path dir = gs::testing::scratch_path("gs_resume_other_scene");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path scene = dir / "scene.toml", out = dir / "out";
+  std::ofstream(scene) << kBase;
+  auto run = [&](std::vector<std::string> set) {
+    std::vector<std::string> a = {"run", scene.string(), "--out", out.string(), "--quiet"};
+    if (!set.empty()) {
+      a.push_back("--resume");
+      a.push_back((out / "checkpoint.h5").string());
+      a.push_back("--set");
+      a.insert(a.end(), set.begin(), set.end());
+    }
+    return cli(a);
+  };
+  ASSERT_EQ(run({}).code, 0);
+  const auto changed = run({"material.young_modulus=5e10", "sample.particles=70"});
+  EXPECT_EQ(changed.code, 1) << changed.err;
+  EXPECT_NE(changed.err.find("material.young_modulus"), std::string::npos) << changed.err;
+  EXPECT_NE(changed.err.find("sample.particles"), std::string::npos) << changed.err;
+  // a frictionless checkpoint with a frictional scene
+  const auto friction = run({"material.friction=0.3"});
+  EXPECT_EQ(friction.code, 1) << friction.err;
+  EXPECT_NE(friction.err.find("material.friction"), std::string::npos) << friction.err;
+  const auto stage = run({"stages.0.pressure=2e4"});
+  EXPECT_EQ(stage.code, 1) << stage.err;
+  EXPECT_NE(stage.err.find("stages.0.pressure"), std::string::npos) << stage.err;
+  // when progress lines and checkpoints come may change
+  const auto allowed = run({"output.progress_seconds=1", "output.checkpoint_interval=100"});
+  EXPECT_EQ(allowed.code, 0) << allowed.err;
+  fs::remove_all(dir);
+}
+
+// A shake stage drives its collisions with stages.N.velocity: fast shaking runs, and one that crushes the
+// contacts names that key, not the time step factor.
+TEST(HostileInput, ViolentShakingNamesTheShakeVelocity) {
+  const fs::path dir = gs::testing::scratch_path("gs_violent_shake");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path scene = dir / "scene.toml", out = dir / "out";
+  std::string text = kBase;
+  text.replace(text.find("max_steps = 400"), 15, "max_steps = 3000");
+  text += "[[stages]]\ntype = \"shake\"\ncollisions_per_particle = 5\nmax_steps = 3000\n";
+  std::ofstream(scene) << text;
+  for (const auto& [velocity, code] : std::vector<std::pair<std::string, int>>{{"10", 0}, {"1000", 2}}) {
+    fs::remove_all(out);
+    const auto o = cli({"run", scene.string(), "--out", out.string(), "--quiet", "--set", "stages.1.velocity=" + velocity});
+    EXPECT_EQ(o.code, code) << velocity << "\n" << o.err;
+    EXPECT_EQ(o.err.find("time_step_factor"), std::string::npos) << velocity << "\n" << o.err;
+    if (code == 2) EXPECT_NE(o.err.find("stages.1.velocity"), std::string::npos) << o.err;
+  }
+  fs::remove_all(dir);
+}
+
+// export-lammps into a folder, or into a folder that does not exist: exit 1, and no temporary file left.
+TEST(HostileInput, ExportLammpsLeavesNoTemporaryFile) {
+  const fs::path dir = gs::testing::scratch_path("gs_export_tmp");
+  fs::remove_all(dir);
+  fs::create_directories(dir / "target");
+  for (const fs::path& target : {dir / "target", dir / "missing" / "a.data"}) {
+    const auto o = cli({"export-lammps", gs::testing::small_a_state_path(), target.string()});
+    EXPECT_EQ(o.code, 1) << target << "\n" << o.err;
+    EXPECT_NE(o.err.find(target.string()), std::string::npos) << o.err;
+    EXPECT_FALSE(fs::exists(target.string() + ".tmp")) << target;
+  }
+  fs::remove_all(dir);
+}
+
+TEST(HostileInput, UsageErrorsExitOne) {
+  for (const std::vector<std::string>& args :
+       std::vector<std::vector<std::string>>{{}, {"bogus"}, {"run"}, {"analyze"}, {"backends", "--nope"},
+                                             {"--threads"}, {"moduli", "x.h5", "--tangential", "maybe"}}) {
+    const auto o = cli(args);
+    std::string what;
+    for (const auto& a : args) what += " " + a;
+    EXPECT_EQ(o.code, 1) << what << "\n" << o.err;
+  }
+  EXPECT_EQ(cli({"--help"}).code, 0);
+  EXPECT_EQ(cli({"run", "--help"}).code, 0);
 }
 
 }  // namespace

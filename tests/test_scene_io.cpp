@@ -181,18 +181,7 @@ TEST(StateFile, FrictionlessFileWithoutContactHistoryReads) {
 }
 
 // ---- the CLI on bad input: message naming the problem, non-zero exit, no output folder ------
-struct CliResult {
-  int code;
-  std::string err;
-};
-CliResult cli(const std::string& args) {
-  const fs::path errf = gs::testing::scratch_path("gs_cli_err.txt");
-  const std::string cmd = std::string(GRAINSTATE_CLI) + " " + args + " > /dev/null 2> " + errf.string();
-  const int rc = std::system(cmd.c_str());
-  std::ifstream in(errf);
-  std::string err((std::istreambuf_iterator<char>(in)), {});
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, err};
-}
+using gs::testing::run_cli;
 
 class Cli : public ::testing::Test {
  protected:
@@ -210,21 +199,21 @@ class Cli : public ::testing::Test {
 };
 
 TEST_F(Cli, UnknownKeyOnTheCommandLine) {
-  const auto r = cli("run " + scene_ + " --out " + out_ + " --set sample.particels=10");
+  const auto r = run_cli({"run", scene_, "--out", out_, "--set", "sample.particels=10"});
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("sample.particels"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out_));
 }
 
 TEST_F(Cli, NegativePressure) {
-  const auto r = cli("run " + scene_ + " --out " + out_ + " --set stages.0.pressure=-1e4");
+  const auto r = run_cli({"run", scene_, "--out", out_, "--set", "stages.0.pressure=-1e4"});
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("stages.0.pressure"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out_));
 }
 
 TEST_F(Cli, MissingSceneFile) {
-  const auto r = cli("run " + (dir_ / "nope.toml").string() + " --out " + out_);
+  const auto r = run_cli({"run", (dir_ / "nope.toml").string(), "--out", out_});
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("nope.toml"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out_));
@@ -233,10 +222,10 @@ TEST_F(Cli, MissingSceneFile) {
 TEST_F(Cli, TruncatedStateFile) {
   const std::string bad = (dir_ / "bad.h5").string();
   std::ofstream(bad) << "\x89HDF\r\n\x1a\n not really";
-  const auto r = cli("analyze " + bad);
+  const auto r = run_cli({"analyze", bad});
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.err.find("bad.h5"), std::string::npos) << r.err;
-  const auto m = cli("analyze " + (dir_ / "missing.h5").string());
+  const auto m = run_cli({"analyze", (dir_ / "missing.h5").string()});
   EXPECT_EQ(m.code, 1);
   EXPECT_NE(m.err.find("does not exist"), std::string::npos) << m.err;
 }
@@ -244,7 +233,7 @@ TEST_F(Cli, TruncatedStateFile) {
 // Ten beads: the cell edge falls below twice the interaction range (2.2 d) at Phi ~ 0.49, long before
 // 10 kPa. The run stops with the reason and exit code 2 (a run that failed, like a blow-up), no state.
 TEST_F(Cli, CellSqueezedBelowTheInteractionRangeStops) {
-  const auto r = cli("run " + scene_ + " --out " + out_ + " --set sample.particles=10 --quiet");
+  const auto r = run_cli({"run", scene_, "--out", out_, "--set", "sample.particles=10", "--quiet"});
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_NE(r.err.find("twice the interaction range"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("more particles"), std::string::npos) << r.err;
@@ -252,7 +241,7 @@ TEST_F(Cli, CellSqueezedBelowTheInteractionRangeStops) {
 }
 
 TEST_F(Cli, UnknownBackend) {
-  const auto r = cli("run " + scene_ + " --out " + out_ + " --backend quantum");
+  const auto r = run_cli({"run", scene_, "--out", out_, "--backend", "quantum"});
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.err.find("quantum"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out_));

@@ -4,7 +4,12 @@
 #include <string>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
+#include <thread>
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "grainstate/initial.hpp"
@@ -138,6 +143,50 @@ const Snapshot& small_a_state() {
 
 std::filesystem::path scratch_path(const std::string& name) {
   return std::filesystem::temp_directory_path() / (name + "." + std::to_string(::getpid()));
+}
+
+CliOutcome run_cli(const std::vector<std::string>& args, const CliOptions& options) {
+  std::vector<std::string> argv_s = options.launcher;
+  argv_s.push_back(GRAINSTATE_CLI);
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const std::filesystem::path errf = scratch_path("gs_cli_stderr");
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (!freopen("/dev/null", "w", stdout) || !freopen(errf.c_str(), "w", stderr)) _exit(127);
+    if (!freopen("/dev/null", "r", stdin)) _exit(127);
+    for (const auto& e : options.env) {
+      const auto eq = e.find('=');
+      setenv(e.substr(0, eq).c_str(), eq == std::string::npos ? "" : e.substr(eq + 1).c_str(), 1);
+    }
+    execvp(argv[0], argv.data());
+    _exit(127);
+  }
+  CliOutcome o;
+  int status = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (waitpid(pid, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() - t0 > options.limit) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      o.timed_out = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::ifstream in(errf);
+  o.err.assign(std::istreambuf_iterator<char>(in), {});
+  in.close();
+  std::filesystem::remove(errf);
+  if (!o.timed_out && WIFEXITED(status)) {
+    o.exited = true;
+    o.code = WEXITSTATUS(status);
+  } else if (WIFSIGNALED(status)) {
+    o.code = WTERMSIG(status);
+  }
+  return o;
 }
 
 }  // namespace gs::testing

@@ -4,9 +4,11 @@
 // test process).
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "grainstate/kernels/engine.hpp"
 #include "grainstate/kernels/state.hpp"
@@ -53,5 +55,21 @@ std::string small_a_state_path();  // its state file (made if needed)
 
 // A path in the temporary folder that no other test process uses (ctest -j runs tests side by side).
 std::filesystem::path scratch_path(const std::string& name);
+
+// The grainstate CLI as a child process (no shell): `args` after the program's name; `launcher` runs it
+// (e.g. {"mpirun", "-n", "3"}, looked up on the PATH); `env` entries NAME=VALUE are set for it; stdout is
+// discarded. A child still running after `limit` is killed.
+struct CliOptions {
+  std::vector<std::string> launcher;
+  std::vector<std::string> env;
+  std::chrono::seconds limit{600};
+};
+struct CliOutcome {
+  bool exited = false;     // ended by itself (not by a signal or the time limit)
+  int code = -1;           // its exit code, or the signal's number when !exited
+  bool timed_out = false;  // killed after the limit
+  std::string err;         // what it wrote to stderr
+};
+CliOutcome run_cli(const std::vector<std::string>& args, const CliOptions& options = {});
 
 }  // namespace gs::testing

@@ -2,6 +2,7 @@
 // IO at the edges: HDF5 states, VTK frames for ParaView, JSON summaries, CSV logs.
 // Every file is written to a temporary name in the same folder and renamed into place, so an
 // interrupted run never leaves a half-written file behind.
+#include <cstdint>
 #include <cstdio>
 #include <stdexcept>
 #include <string>
@@ -22,7 +23,7 @@ struct StateFileInfo {
   std::string stage;        // name of the last stage run
 };
 
-// State files (HDF5, format "grainstate-state", version 2). N particles, Nc contacts:
+// State files (HDF5, format "grainstate-state", version 3). N particles, Nc contacts:
 //   /            attrs: format, version (int), time, step (int64), stage
 //   /text        scene_toml[], parameters[] (bytes: texts of any length; version 1 held them as attributes)
 //   /cell        length[3], rate[3]
@@ -30,13 +31,19 @@ struct StateFileInfo {
 //                angular_velocity[N][3] (frictional samples only)
 //   /contacts    pairs[Nc][2] (int32, particle indices), overlap[Nc], normal_force[Nc], branch[Nc][3],
 //                tangential_force[Nc][3], sliding[Nc] (int32, 1 at the Coulomb limit)
-// read_state reads versions 1 and 2 and checks what a run could have written: at least two particles,
+// Every dataset (checkpoints' too) carries an attribute `checksum` (uint64): FNV-1a (64 bit) of its values'
+// bytes, each value little-endian. Version 3 adds it; versions 1 and 2 have none.
+// read_state reads versions 1 to 3, verifies every checksum present (a version 3 dataset without one is
+// refused) and checks what a run could have written: at least two particles,
 // finite values, unique ids, solid fraction < 1, contacts i != j whose overlaps match the positions and radii
 // to 1e-9 of a diameter; a dataset longer than the file is refused before it is read. A frictionless sample's file without
 // tangential_force and sliding reads with zero tangential forces; a frictional one (angular_velocity present)
 // must hold them.
 void write_state(const std::string& path, const Snapshot& s, const StateFileInfo& info);
 Snapshot read_state(const std::string& path, StateFileInfo* info = nullptr);
+// The texts and the stage of a state file or checkpoint (format, version and the texts' checksums checked).
+StateFileInfo read_state_info(const std::string& path);
+// The `format` attribute is read whether written as a fixed- or a variable-length string.
 
 // Checkpoints: the engine's complete state plus where the run loop stands. A state file of the run's
 // snapshot (so `analyze` and `sample.from` read it too) and, S being the number of list slots:
@@ -50,7 +57,7 @@ Snapshot read_state(const std::string& path, StateFileInfo* info = nullptr);
 //   /checkpoint/neighbors  offsets[N + 1], neighbors[S] (int32), reduced_at_build[N][3], length_at_build[3];
 //                          attrs: builds (int), cutoff, skin
 //   /checkpoint/history    force[S][3], overlap[S] (frictional engines only)
-// read_checkpoint reads version 2 only: version 1 kept the engine's scalars in one positional list; such a
+// read_checkpoint reads versions 2 and 3: version 1 kept the engine's scalars in one positional list; such a
 // file is refused with a message naming both versions (its state part still reads with read_state).
 struct RunPosition {
   int stage = 0;                     // index into the scene's stages
@@ -78,11 +85,16 @@ void write_lammps_data(const std::string& path, const Snapshot& s);
 // Atomic text write.
 void write_text_file(const std::string& path, const std::string& text);
 
-// CSV time series; the header is written on open.
+// CSV time series; the header is written on open. Rows are whole lines: flush() before a checkpoint makes
+// every row so far part of the file.
 class CsvLog {
  public:
   CsvLog() = default;
   CsvLog(const std::string& path, const std::vector<std::string>& columns, bool append = false);
+  // A resumed log: the file cut after the last whole row whose first column (the step) is at most
+  // `last_step` (-1: the header only), so that the rows a checkpoint at that step had not yet recorded,
+  // and a row cut short by an interruption, go; then new rows are appended. A missing file starts afresh.
+  CsvLog(const std::string& path, const std::vector<std::string>& columns, std::int64_t last_step);
   ~CsvLog();
   CsvLog(const CsvLog&) = delete;
   CsvLog& operator=(const CsvLog&) = delete;

@@ -21,6 +21,7 @@ struct RunOptions {
   bool progress = true;        // progress lines on stderr
   std::string backend;         // overrides numerics.backend when set
   std::string resume;          // a checkpoint to continue from (an interrupted run of the same scene)
+  bool overwrite = false;      // remove another run's outputs from out_dir (run/output_folder.hpp) first
 };
 
 struct StageResult {

@@ -8,6 +8,7 @@
 
 #include "grainstate/analysis/measurements.hpp"
 #include "grainstate/initial.hpp"
+#include "run/output_folder.hpp"
 
 namespace gs::run {
 namespace {
@@ -122,8 +123,11 @@ RunContext::RunContext(const Scene& s, const RunOptions& o, Start start)
   first_step = engine->report().step;
   // Output folder only once the input has been validated and the sample built.
   if (writes()) {
+    if (options.overwrite) clear_run_outputs(options.out_dir);
     std::filesystem::create_directories(options.out_dir);
-    log_ = std::make_unique<CsvLog>(options.out_dir + "/log.csv", kLogColumns, resuming());
+    const std::string log = options.out_dir + "/log.csv";
+    log_ = resuming() ? std::make_unique<CsvLog>(log, kLogColumns, resume_->output.last_log)
+                      : std::make_unique<CsvLog>(log, kLogColumns);
   }
   schedule_.emplace(scene.output, writes(), options.progress, first_step,
                     resuming() ? resume_->output : OutputMarks{}, Clock::now());
@@ -154,6 +158,7 @@ void RunContext::begin_stage(std::size_t index, std::int64_t first) {
   position_.stage = static_cast<int>(index);
   position_.stage_first_step = first;
   position_.triaxial.reset();
+  guard_.end_source();
 }
 
 TriaxialProgress& RunContext::triaxial(TriaxialProgress start) { return position_.triaxial.emplace(std::move(start)); }
@@ -239,6 +244,7 @@ void RunContext::write_frame() {
 // A checkpoint: the engine, plus where the loop stands (stage, its first step, output bookkeeping).
 void RunContext::write_checkpoint() {
   if (!writes()) return;
+  flush_log();  // every row the checkpoint counts is in log.csv
   ResumePosition pos = position_;
   pos.output = schedule_->marks();
   gs::write_checkpoint(options.out_dir + "/checkpoint.h5", engine->checkpoint(), engine->snapshot(),

@@ -58,6 +58,9 @@ class RunContext {
   void begin_stage(std::size_t index, std::int64_t first_step);
   void restart_stage_at(std::int64_t first_step) { position_.stage_first_step = first_step; }
   const ResumePosition& position() const { return position_; }
+  // The kinetic energy the stage now running puts in on purpose (raises the blow-up guard's limit for the rest
+  // of the run; the guard names its key until the next begin_stage).
+  void set_energy_source(EnergySource source) { guard_.set_source(std::move(source)); }
   // The triaxial stage's progress, recorded by checkpoints; reset by begin_stage.
   TriaxialProgress& triaxial(TriaxialProgress start);
 

@@ -1,3 +1,5 @@
+#include <fmt/format.h>
+
 #include <algorithm>
 
 #include "grainstate/initial.hpp"
@@ -16,7 +18,12 @@ EngineConfig shaking(const RunContext& ctx) {
   return shake;
 }
 
+// The kinetic energy the random velocities carry on average, 3/2 M v^2 (the same on a resumed run).
+double energy_put_in(const RunContext& ctx, const ShakeParams& p) { return 1.5 * ctx.scales.m_total * p.velocity * p.velocity; }
+
 }  // namespace
+
+void ShakeStage::replay(RunContext& ctx) const { ctx.set_energy_source({energy_put_in(ctx, p_), "", p_.velocity}); }
 
 StageOutcome ShakeStage::run(RunContext& ctx, const StageRun& s, nlohmann::json& entry) const {
   const EngineConfig shake = shaking(ctx);
@@ -33,6 +40,7 @@ StageOutcome ShakeStage::run(RunContext& ctx, const StageRun& s, nlohmann::json&
   }
   const std::int64_t first = s.resumed ? s.first_step : ctx.engine->report().step;
   ctx.restart_stage_at(first);
+  ctx.set_energy_source({energy_put_in(ctx, p_), fmt::format("stages.{}.velocity", s.index), p_.velocity});
   StageOutcome out;
   double max_overlap = 0;
   while (ctx.engine->report().step - first < p_.max_steps) {

@@ -70,7 +70,7 @@ class DilateStage {
 class ShakeStage {
  public:
   explicit ShakeStage(const ShakeParams& p) : p_(p) {}
-  void replay(RunContext&) const {}
+  void replay(RunContext& ctx) const;
   StageOutcome run(RunContext& ctx, const StageRun& s, nlohmann::json& entry) const;
   static const char* end_text(bool reached);
   static constexpr bool measured = false;

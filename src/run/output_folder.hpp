@@ -1,0 +1,21 @@
+#pragma once
+// What a run writes into its output folder (docs/scene.md, "What a run writes"), to find another run's files
+// there and to clear them (and nothing else) for `--overwrite`.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace gs::run {
+
+// Whether `name`, a path relative to an output folder, is a file or folder a run writes: state.h5,
+// checkpoint.h5, summary.json, log.csv, triaxial.csv, particles.pvd, contacts.pvd, particles_NNNNN.vtu,
+// particles_contacts_NNNNN.vtp, states/ and the .h5 files in it, and the temporary `.tmp` of each.
+bool is_run_output(const std::filesystem::path& name);
+
+// The run outputs in `dir`, relative to it (empty when `dir` does not exist).
+std::vector<std::filesystem::path> run_outputs_in(const std::filesystem::path& dir);
+
+// Removes the run outputs of `dir`; states/ only where nothing else is left in it. Other files stay.
+void clear_run_outputs(const std::filesystem::path& dir);
+
+}  // namespace gs::run
