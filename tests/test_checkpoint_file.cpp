@@ -167,9 +167,7 @@ std::string write_frictional_checkpoint(const fs::path& dir) {
 // One bit flipped in the stored values of any dataset: reading fails, naming the file, the dataset and its
 // checksum.
 TEST(CheckpointFile, AFlippedBitInAnyDatasetFailsItsChecksum) {
-  const fs::path dir = gs::testing::scratch_path("gs_checksum_flips");
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_checksum_flips");
   const std::string good = write_frictional_checkpoint(dir);
   std::vector<std::pair<std::string, haddr_t>> where;  // dataset, file offset of its values
   std::vector<hsize_t> bytes;
@@ -209,9 +207,7 @@ TEST(CheckpointFile, AFlippedBitInAnyDatasetFailsItsChecksum) {
 
 // Files written before checksums (version 2) read; a version 3 file whose checksum is gone is refused.
 TEST(CheckpointFile, FilesWithoutChecksumsReadAsVersionTwoOnly) {
-  const fs::path dir = gs::testing::scratch_path("gs_checksum_versions");
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_checksum_versions");
   const std::string path = write_frictional_checkpoint(dir);
   {
     const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
@@ -228,9 +224,7 @@ TEST(CheckpointFile, FilesWithoutChecksumsReadAsVersionTwoOnly) {
 
 // The format attribute written as a variable-length string (as h5py writes one) reads.
 TEST(CheckpointFile, AVariableLengthFormatAttributeReads) {
-  const fs::path dir = gs::testing::scratch_path("gs_vlen_format");
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_vlen_format");
   const std::string path = write_frictional_checkpoint(dir);
   for (const char* format : {"grainstate-state", "something-else"}) {
     const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);

@@ -301,6 +301,22 @@ std::string read_text(const fs::path& p) {
   return std::string((std::istreambuf_iterator<char>(in)), {});
 }
 
+// A fresh scratch folder holding a scene (`text`), and runs of that scene into its output folder `out`.
+struct SceneFolder {
+  explicit SceneFolder(const std::string& name, const std::string& text = kBase)
+      : dir(gs::testing::fresh_scratch_dir(name)), scene(dir / "scene.toml"), out(dir / "out") {
+    std::ofstream(scene) << text;
+  }
+  ~SceneFolder() { fs::remove_all(dir); }
+  // run SCENE --out OUT --quiet, then `extra`
+  CliOutcome run(const std::vector<std::string>& extra) const {
+    std::vector<std::string> a = {"run", scene.string(), "--out", out.string(), "--quiet"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return cli(a);
+  }
+  fs::path dir, scene, out;
+};
+
 // The CLI started in the background (stdout and stderr discarded), on one thread.
 pid_t spawn_cli(const std::vector<std::string>& args) {
   std::vector<std::string> argv_s = {GRAINSTATE_CLI};
@@ -320,9 +336,7 @@ pid_t spawn_cli(const std::vector<std::string>& args) {
 
 // log.csv after SIGKILL and --resume: row for row the log of a run that was not interrupted, every row whole.
 TEST(HostileInput, LogAfterAKillAndResumeIsTheUninterruptedOne) {
-  const fs::path dir = gs::testing::scratch_path("gs_kill_resume");
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_kill_resume");
   const std::vector<std::string> run = {"run", std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml",
                                         "--backend", "serial", "--quiet", "--set", "sample.particles=200",
                                         "stages.0.max_steps=40000", "output.checkpoint_interval=500",
@@ -366,16 +380,9 @@ TEST(HostileInput, LogAfterAKillAndResumeIsTheUninterruptedOne) {
 // A run into the folder of another run is refused unless --overwrite, which removes that run's outputs (and
 // only those); --resume continues in its own folder.
 TEST(HostileInput, AReusedOutputFolderIsRefusedOrOverwritten) {
-  const fs::path dir = gs::testing::scratch_path("gs_reused_out");
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  const fs::path scene = dir / "scene.toml", out = dir / "out";
-  std::ofstream(scene) << kBase;
-  auto run = [&](std::vector<std::string> extra) {
-    std::vector<std::string> a = {"run", scene.string(), "--out", out.string(), "--quiet"};
-    a.insert(a.end(), extra.begin(), extra.end());
-    return cli(a);
-  };
+  const SceneFolder f("gs_reused_out");
+  const fs::path& out = f.out;
+  auto run = [&](const std::vector<std::string>& extra) { return f.run(extra); };
   ASSERT_EQ(run({"--set", "output.vtk_interval=100", "stages.0.save_state=true"}).code, 0);
   ASSERT_TRUE(fs::exists(out / "particles_00002.vtu"));
   ASSERT_TRUE(fs::exists(out / "states" / "compress.h5"));
@@ -402,25 +409,17 @@ TEST(HostileInput, AReusedOutputFolderIsRefusedOrOverwritten) {
   EXPECT_EQ(both.code, 1) << both.err;
   EXPECT_NE(both.err.find("--overwrite"), std::string::npos) << both.err;
   EXPECT_TRUE(fs::exists(out / "checkpoint.h5"));
-  fs::remove_all(dir);
 }
 
 // --resume compares the resolved scene with the checkpoint's, key by key.
 TEST(HostileInput, ResumeWithAnotherSceneIsRefusedNamingTheKeys) {
-  const fs::path dir = gs::testing::scratch_path("gs_resume_other_scene");
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  const fs::path scene = dir / "scene.toml", out = dir / "out";
-  std::ofstream(scene) << kBase;
-  auto run = [&](std::vector<std::string> set) {
-    std::vector<std::string> a = {"run", scene.string(), "--out", out.string(), "--quiet"};
-    if (!set.empty()) {
-      a.push_back("--resume");
-      a.push_back((out / "checkpoint.h5").string());
-      a.push_back("--set");
-      a.insert(a.end(), set.begin(), set.end());
-    }
-    return cli(a);
+  const SceneFolder f("gs_resume_other_scene");
+  // a run, then resumed from its checkpoint with `set`
+  auto run = [&](const std::vector<std::string>& set) {
+    std::vector<std::string> a;
+    if (!set.empty()) a = {"--resume", (f.out / "checkpoint.h5").string(), "--set"};
+    a.insert(a.end(), set.begin(), set.end());
+    return f.run(a);
   };
   ASSERT_EQ(run({}).code, 0);
   const auto changed = run({"material.young_modulus=5e10", "sample.particles=70"});
@@ -437,34 +436,27 @@ TEST(HostileInput, ResumeWithAnotherSceneIsRefusedNamingTheKeys) {
   // when progress lines and checkpoints come may change
   const auto allowed = run({"output.progress_seconds=1", "output.checkpoint_interval=100"});
   EXPECT_EQ(allowed.code, 0) << allowed.err;
-  fs::remove_all(dir);
 }
 
 // A shake stage drives its collisions with stages.N.velocity: fast shaking runs, and one that crushes the
 // contacts names that key, not the time step factor.
 TEST(HostileInput, ViolentShakingNamesTheShakeVelocity) {
-  const fs::path dir = gs::testing::scratch_path("gs_violent_shake");
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  const fs::path scene = dir / "scene.toml", out = dir / "out";
   std::string text = kBase;
   text.replace(text.find("max_steps = 400"), 15, "max_steps = 3000");
   text += "[[stages]]\ntype = \"shake\"\ncollisions_per_particle = 5\nmax_steps = 3000\n";
-  std::ofstream(scene) << text;
+  const SceneFolder f("gs_violent_shake", text);
   for (const auto& [velocity, code] : std::vector<std::pair<std::string, int>>{{"10", 0}, {"1000", 2}}) {
-    fs::remove_all(out);
-    const auto o = cli({"run", scene.string(), "--out", out.string(), "--quiet", "--set", "stages.1.velocity=" + velocity});
+    fs::remove_all(f.out);
+    const auto o = f.run({"--set", "stages.1.velocity=" + velocity});
     EXPECT_EQ(o.code, code) << velocity << "\n" << o.err;
     EXPECT_EQ(o.err.find("time_step_factor"), std::string::npos) << velocity << "\n" << o.err;
     if (code == 2) EXPECT_NE(o.err.find("stages.1.velocity"), std::string::npos) << o.err;
   }
-  fs::remove_all(dir);
 }
 
 // export-lammps into a folder, or into a folder that does not exist: exit 1, and no temporary file left.
 TEST(HostileInput, ExportLammpsLeavesNoTemporaryFile) {
-  const fs::path dir = gs::testing::scratch_path("gs_export_tmp");
-  fs::remove_all(dir);
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_export_tmp");
   fs::create_directories(dir / "target");
   for (const fs::path& target : {dir / "target", dir / "missing" / "a.data"}) {
     const auto o = cli({"export-lammps", gs::testing::small_a_state_path(), target.string()});

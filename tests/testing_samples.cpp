@@ -145,6 +145,13 @@ std::filesystem::path scratch_path(const std::string& name) {
   return std::filesystem::temp_directory_path() / (name + "." + std::to_string(::getpid()));
 }
 
+std::filesystem::path fresh_scratch_dir(const std::string& name) {
+  const auto dir = scratch_path(name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
 CliOutcome run_cli(const std::vector<std::string>& args, const CliOptions& options) {
   std::vector<std::string> argv_s = options.launcher;
   argv_s.push_back(GRAINSTATE_CLI);

@@ -55,6 +55,8 @@ std::string small_a_state_path();  // its state file (made if needed)
 
 // A path in the temporary folder that no other test process uses (ctest -j runs tests side by side).
 std::filesystem::path scratch_path(const std::string& name);
+// scratch_path(name) made afresh: an empty folder.
+std::filesystem::path fresh_scratch_dir(const std::string& name);
 
 // The grainstate CLI as a child process (no shell): `args` after the program's name; `launcher` runs it
 // (e.g. {"mpirun", "-n", "3"}, looked up on the PATH); `env` entries NAME=VALUE are set for it; stdout is

@@ -1,20 +1,40 @@
 #include "run/output_folder.hpp"
 
-#include <regex>
+#include <algorithm>
+#include <cctype>
+#include <set>
+#include <string>
 
 namespace gs::run {
 namespace fs = std::filesystem;
 
 namespace {
-bool is_output_file(const std::string& file) {
-  static const std::regex known(
-      R"((state\.h5|checkpoint\.h5|summary\.json|log\.csv|triaxial\.csv|particles\.pvd|contacts\.pvd|)"
-      R"(particles_[0-9]+\.vtu|particles_contacts_[0-9]+\.vtp)(\.tmp)?)");
-  return std::regex_match(file, known);
+std::string without_tmp(const std::string& file) {
+  const std::string tmp = ".tmp";
+  const bool has = file.size() > tmp.size() && file.compare(file.size() - tmp.size(), tmp.size(), tmp) == 0;
+  return has ? file.substr(0, file.size() - tmp.size()) : file;
 }
-bool is_saved_state(const std::string& file) {
-  static const std::regex state(R"([A-Za-z0-9_+\-][A-Za-z0-9_+\-.]*\.h5(\.tmp)?)");
-  return std::regex_match(file, state);
+// `file` is PREFIX, one or more digits, SUFFIX.
+bool numbered(const std::string& file, const std::string& prefix, const std::string& suffix) {
+  if (file.size() <= prefix.size() + suffix.size() || file.compare(0, prefix.size(), prefix) != 0 ||
+      file.compare(file.size() - suffix.size(), suffix.size(), suffix) != 0)
+    return false;
+  const auto digits = file.substr(prefix.size(), file.size() - prefix.size() - suffix.size());
+  return std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+bool is_output_file(const std::string& name) {
+  static const std::set<std::string> fixed = {"state.h5",     "checkpoint.h5", "summary.json", "log.csv",
+                                              "triaxial.csv", "particles.pvd", "contacts.pvd"};
+  const std::string file = without_tmp(name);
+  return fixed.count(file) || numbered(file, "particles_", ".vtu") || numbered(file, "particles_contacts_", ".vtp");
+}
+// A stage's state file: NAME.h5 with a stage name's characters (letters, digits, _ - . +; not starting with .).
+bool is_saved_state(const std::string& name) {
+  const std::string file = without_tmp(name);
+  if (file.size() <= 3 || file.front() == '.' || file.compare(file.size() - 3, 3, ".h5") != 0) return false;
+  return std::all_of(file.begin(), file.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.' || c == '+';
+  });
 }
 }  // namespace
 
