@@ -3,9 +3,12 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <optional>
+#include <vector>
 
 #include "grainstate/io.hpp"
 
@@ -45,12 +48,14 @@ hid_t h5type<std::int64_t>() { return H5T_NATIVE_INT64; }
 template <>
 hid_t h5type<char>() { return H5T_NATIVE_CHAR; }
 
-// FNV-1a (64 bit) of the values' bytes, each value little-endian: the same on every machine.
+constexpr std::uint64_t kFnvOffset = 14695981039346656037ull;
+
+// FNV-1a (64 bit) of the values' bytes, each value little-endian: the same on every machine. `h` continues an
+// earlier sum.
 template <class T>
-std::uint64_t checksum(const T* data, std::size_t count) {
+std::uint64_t checksum(const T* data, std::size_t count, std::uint64_t h = kFnvOffset) {
   const std::uint16_t probe = 1;
   const bool little = *reinterpret_cast<const unsigned char*>(&probe) == 1;
-  std::uint64_t h = 14695981039346656037ull;
   unsigned char b[sizeof(T)];
   for (std::size_t i = 0; i < count; ++i) {
     std::memcpy(b, data + i, sizeof(T));
@@ -62,11 +67,85 @@ std::uint64_t checksum(const T* data, std::size_t count) {
   return h;
 }
 
-void write_checksum(hid_t ds, std::uint64_t sum, const char* name) {
+void write_checksum(hid_t obj, const char* attribute, std::uint64_t sum, const std::string& name) {
   Handle space{H5Screate(H5S_SCALAR), H5Sclose};
-  Handle attr{H5Acreate2(ds, kChecksum, H5T_STD_U64LE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose};
+  Handle attr{H5Acreate2(obj, attribute, H5T_STD_U64LE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose};
   if (attr < 0 || H5Awrite(attr, H5T_NATIVE_UINT64, &sum) < 0)
-    throw IoError(fmt::format("cannot write the checksum of dataset '{}'", name));
+    throw IoError(fmt::format("cannot write the checksum of '{}'", name));
+}
+
+// A string attribute's value, written with fixed or variable length (as h5py writes Python strings); none
+// when it is not one readable string.
+std::optional<std::string> read_string(hid_t attr) {
+  Handle type{H5Aget_type(attr), H5Tclose};
+  if (type < 0 || H5Tget_class(type) != H5T_STRING) return std::nullopt;
+  Handle space{H5Aget_space(attr), H5Sclose};
+  if (H5Sget_simple_extent_npoints(space) != 1) return std::nullopt;
+  Handle mem{H5Tcopy(H5T_C_S1), H5Tclose};
+  if (H5Tis_variable_str(type) > 0) {
+    H5Tset_size(mem, H5T_VARIABLE);
+    char* value = nullptr;
+    if (H5Aread(attr, mem, &value) < 0) return std::nullopt;
+    std::string s = value ? value : "";
+    H5free_memory(value);
+    return s;
+  }
+  const std::size_t n = H5Tget_size(type);
+  std::string s(n, '\0');
+  H5Tset_size(mem, n);
+  H5Tset_strpad(mem, H5T_STR_NULLPAD);
+  if (H5Aread(attr, mem, s.data()) < 0) return std::nullopt;
+  while (!s.empty() && s.back() == '\0') s.pop_back();
+  return s;
+}
+
+// The checksum of an object's attributes (all but `attributes_checksum`), in name order: each name, then its
+// value (integers as int64, reals as double, strings as their bytes).
+constexpr const char* kAttributesChecksum = "attributes_checksum";
+std::uint64_t attributes_checksum(hid_t obj) {
+  std::uint64_t h = kFnvOffset;
+  H5Aiterate2(
+      obj, H5_INDEX_NAME, H5_ITER_INC, nullptr,
+      [](hid_t loc, const char* name, const H5A_info_t*, void* data) -> herr_t {
+        auto& sum = *static_cast<std::uint64_t*>(data);
+        if (std::string(name) == kAttributesChecksum) return 0;
+        sum = checksum(name, std::strlen(name) + 1, sum);
+        Handle attr{H5Aopen(loc, name, H5P_DEFAULT), H5Aclose};
+        Handle type{H5Aget_type(attr), H5Tclose};
+        const H5T_class_t kind = H5Tget_class(type);
+        if (kind == H5T_INTEGER) {
+          std::int64_t v = 0;
+          if (H5Aread(attr, H5T_NATIVE_INT64, &v) >= 0) sum = checksum(&v, 1, sum);
+        } else if (kind == H5T_FLOAT) {
+          double v = 0;
+          if (H5Aread(attr, H5T_NATIVE_DOUBLE, &v) >= 0) sum = checksum(&v, 1, sum);
+        } else if (const auto text = read_string(attr)) {
+          sum = checksum(text->data(), text->size(), sum);
+        }
+        return 0;
+      },
+      &h);
+  return h;
+}
+
+// The objects that carry attributes: the file, and a checkpoint's engine and list groups.
+constexpr std::array<const char*, 3> kAttributeHolders = {"/", "checkpoint/engine", "checkpoint/neighbors"};
+
+bool has_group(hid_t file, const char* path) {
+  if (std::string(path) == "/") return true;
+  const std::string p(path);
+  const auto slash = p.find('/');
+  if (slash != std::string::npos && H5Lexists(file, p.substr(0, slash).c_str(), H5P_DEFAULT) <= 0) return false;
+  return H5Lexists(file, path, H5P_DEFAULT) > 0;
+}
+
+// Their attributes sealed with a checksum, once the file is written.
+void seal_attributes(hid_t file) {
+  for (const char* g : kAttributeHolders) {
+    if (!has_group(file, g)) continue;
+    Handle obj{H5Oopen(file, g, H5P_DEFAULT), H5Oclose};
+    write_checksum(obj, kAttributesChecksum, attributes_checksum(obj), g);
+  }
 }
 
 template <class T>
@@ -76,7 +155,7 @@ void write_dataset(hid_t group, const char* name, const T* data, hsize_t rows, h
   Handle ds{H5Dcreate2(group, name, h5type<T>(), space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose};
   if (ds < 0) throw IoError(fmt::format("cannot create dataset '{}'", name));
   if (rows * cols > 0) check(H5Dwrite(ds, h5type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), name);
-  write_checksum(ds, checksum(data, rows * cols), name);
+  write_checksum(ds, kChecksum, checksum(data, rows * cols), name);
 }
 
 void write_string_attr(hid_t obj, const char* name, const std::string& value) {
@@ -99,7 +178,7 @@ void write_text(hid_t file, const char* name, const std::string& value) {
   Handle ds{H5Dcreate2(group, name, H5T_NATIVE_CHAR, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose};
   if (ds < 0) throw IoError(fmt::format("cannot create dataset 'text/{}'", name));
   if (n > 0) check(H5Dwrite(ds, H5T_NATIVE_CHAR, H5S_ALL, H5S_ALL, H5P_DEFAULT, value.data()), name);
-  write_checksum(ds, checksum(value.data(), value.size()), name);
+  write_checksum(ds, kChecksum, checksum(value.data(), value.size()), std::string("text/") + name);
 }
 
 template <class T>
@@ -187,30 +266,26 @@ class Reader {
       return {};
     }
     Handle attr{H5Aopen(file_, name, H5P_DEFAULT), H5Aclose};
-    Handle type{H5Aget_type(attr), H5Tclose};
-    if (H5Tget_class(type) != H5T_STRING) fail(std::string("attribute '") + name + "' is not a string");
-    if (H5Tis_variable_str(type) > 0) return variable_string_attr(attr, name);
-    const std::size_t n = H5Tget_size(type);
-    std::string s(n, '\0');
-    Handle mem{H5Tcopy(H5T_C_S1), H5Tclose};
-    H5Tset_size(mem, n);
-    H5Tset_strpad(mem, H5T_STR_NULLPAD);
-    if (H5Aread(attr, mem, s.data()) < 0) fail(std::string("cannot read attribute '") + name + "'");
-    while (!s.empty() && s.back() == '\0') s.pop_back();
-    return s;
+    const auto s = read_string(attr);
+    if (!s) fail(std::string("attribute '") + name + "' is not one readable string");
+    return *s;
   }
 
-  // A string attribute written with variable length (as h5py writes Python strings).
-  std::string variable_string_attr(hid_t attr, const char* name) const {
-    Handle space{H5Aget_space(attr), H5Sclose};
-    if (H5Sget_simple_extent_npoints(space) != 1) fail(std::string("attribute '") + name + "' is not one string");
-    Handle mem{H5Tcopy(H5T_C_S1), H5Tclose};
-    H5Tset_size(mem, H5T_VARIABLE);
-    char* value = nullptr;
-    if (H5Aread(attr, mem, &value) < 0) fail(std::string("cannot read attribute '") + name + "'");
-    std::string s = value ? value : "";
-    H5free_memory(value);
-    return s;
+  // The attributes of the file (where "/") or of the group `where` must match their checksum; version 3
+  // files have one on every group with attributes (older ones none).
+  void verify_attributes(const std::string& where) const {
+    Handle obj{H5Oopen(file_, where.c_str(), H5P_DEFAULT), H5Oclose};
+    if (obj < 0) fail("missing group '" + where + "'");
+    if (H5Aexists(obj, kAttributesChecksum) <= 0) {
+      if (file_version() >= kFirstChecksumVersion) fail("the attributes of '" + where + "' have no checksum (corrupt?)");
+      return;
+    }
+    Handle attr{H5Aopen(obj, kAttributesChecksum, H5P_DEFAULT), H5Aclose};
+    std::uint64_t stored = 0;
+    if (attr < 0 || H5Aread(attr, H5T_NATIVE_UINT64, &stored) < 0)
+      fail("cannot read the attributes' checksum of '" + where + "' (corrupt?)");
+    if (stored != attributes_checksum(obj))
+      fail(fmt::format("the attributes of '{}' do not match their checksum: the file is corrupt", where));
   }
 
   // An attribute of the file (where empty) or of the group `where`.
@@ -313,6 +388,7 @@ void write_atomically(const std::string& path, Fill&& fill) {
     Handle file{H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose};
     if (file < 0) throw IoError(fmt::format("cannot create '{}'", tmp));
     fill(static_cast<hid_t>(file));
+    seal_attributes(file);
     check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + tmp);
   }
   std::filesystem::rename(tmp, path);
@@ -469,6 +545,7 @@ EngineCheckpoint read_checkpoint(const std::string& path, RunPosition* pos, Stat
   Reader r(file, path);
   if (H5Lexists(file, "checkpoint", H5P_DEFAULT) <= 0) r.fail("a state file, not a checkpoint (no /checkpoint)");
   r.version(kOldestCheckpointVersion, "checkpoints");
+  for (const char* group : kAttributeHolders) r.verify_attributes(group);
   EngineCheckpoint ck;
   ck.state = snap.state;
   const bool frictional = H5Lexists(file, "checkpoint/engine/torque", H5P_DEFAULT) > 0;
@@ -571,6 +648,7 @@ hid_t open_state(const std::string& path) {
   Reader r(file, path);
   if (r.string_attr("format") != kFormat) r.fail(fmt::format("not a grainstate state (attribute 'format' is not \"{}\")", kFormat));
   r.version(kOldestStateVersion, "state files");  // the state layout is the same in every version
+  r.verify_attributes("/");
   const hid_t id = file.id;
   file.id = -1;  // the caller's now
   return id;

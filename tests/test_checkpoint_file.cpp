@@ -20,13 +20,25 @@ namespace {
 
 namespace fs = std::filesystem;
 
-void set_version(const std::string& path, int version) {
+// Writes the attribute `name` (a double or int) of the group `where` of a file.
+template <class T>
+void set_attribute(const std::string& path, const char* where, const char* name, T value) {
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   ASSERT_GE(f, 0);
-  const hid_t a = H5Aopen(f, "version", H5P_DEFAULT);
+  const hid_t obj = H5Oopen(f, where, H5P_DEFAULT);  // (HDF5 1.10 cannot write through H5Aopen_by_name)
+  const hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
   ASSERT_GE(a, 0);
-  EXPECT_GE(H5Awrite(a, H5T_NATIVE_INT, &version), 0);
+  EXPECT_GE(H5Awrite(a, std::is_same_v<T, int> ? H5T_NATIVE_INT : H5T_NATIVE_DOUBLE, &value), 0);
   H5Aclose(a);
+  H5Oclose(obj);
+  H5Fclose(f);
+}
+
+// The file made to look like one of an older version: its version, and no attribute checksum of the file.
+void set_version(const std::string& path, int version) {
+  set_attribute(path, "/", "version", version);
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  H5Adelete(f, "attributes_checksum");
   H5Fclose(f);
 }
 
@@ -140,16 +152,22 @@ TEST(CheckpointFile, OlderStateFilesReadAndOlderCheckpointsAreRefusedByVersion) 
   fs::remove_all(dir);
 }
 
-// Every dataset of a file: its path.
+// Every dataset of a file: its path (the callback's info type differs between HDF5 versions).
 std::vector<std::string> datasets_of(hid_t file) {
-  std::vector<std::string> out;
-  H5Ovisit(
+  std::vector<std::string> links, out;
+  H5Lvisit(
       file, H5_INDEX_NAME, H5_ITER_NATIVE,
-      [](hid_t, const char* name, const H5O_info_t* info, void* data) -> herr_t {
-        if (info->type == H5O_TYPE_DATASET) static_cast<std::vector<std::string>*>(data)->push_back(name);
+      [](hid_t, const char* name, const auto*, void* data) -> herr_t {
+        static_cast<std::vector<std::string>*>(data)->push_back(name);
         return 0;
       },
-      &out);
+      &links);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  for (const auto& name : links) {
+    const hid_t ds = H5Dopen2(file, name.c_str(), H5P_DEFAULT);  // fails on a group
+    if (ds >= 0) out.push_back(name);
+    if (ds >= 0) H5Dclose(ds);
+  }
   return out;
 }
 
@@ -205,6 +223,20 @@ TEST(CheckpointFile, AFlippedBitInAnyDatasetFailsItsChecksum) {
   fs::remove_all(dir);
 }
 
+// An attribute changed (the file's time, the engine's time step): the attributes fail their checksum.
+TEST(CheckpointFile, AChangedAttributeFailsTheAttributesChecksum) {
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_attribute_checksum");
+  const std::string path = write_frictional_checkpoint(dir);
+  set_attribute(path, "checkpoint/engine", "dt", 1e-3);
+  const std::string engine = error_of([&] { gs::read_checkpoint(path, nullptr); });
+  EXPECT_NE(engine.find("attributes of 'checkpoint/engine'"), std::string::npos) << engine;
+  EXPECT_NE(engine.find("checksum"), std::string::npos) << engine;
+  set_attribute(path, "/", "time", 1.0);
+  const std::string root = error_of([&] { gs::read_state(path); });
+  EXPECT_NE(root.find("attributes of '/'"), std::string::npos) << root;
+  fs::remove_all(dir);
+}
+
 // Files written before checksums (version 2) read; a version 3 file whose checksum is gone is refused.
 TEST(CheckpointFile, FilesWithoutChecksumsReadAsVersionTwoOnly) {
   const fs::path dir = gs::testing::fresh_scratch_dir("gs_checksum_versions");
@@ -212,6 +244,8 @@ TEST(CheckpointFile, FilesWithoutChecksumsReadAsVersionTwoOnly) {
   {
     const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
     for (const auto& name : datasets_of(f)) EXPECT_GE(H5Adelete_by_name(f, name.c_str(), "checksum", H5P_DEFAULT), 0);
+    for (const char* g : {"checkpoint/engine", "checkpoint/neighbors"})
+      EXPECT_GE(H5Adelete_by_name(f, g, "attributes_checksum", H5P_DEFAULT), 0);
     H5Fclose(f);
   }
   const std::string missing = error_of([&] { gs::read_checkpoint(path, nullptr); });

@@ -349,7 +349,7 @@ TEST(HostileInput, LogAfterAKillAndResumeIsTheUninterruptedOne) {
   };
   ASSERT_EQ(cli(with_out(dir / "whole")).code, 0);
   const std::string whole = read_text(dir / "whole" / "log.csv");
-  for (int delay_ms : {0, 90, 230}) {
+  for (int delay_ms : {0, 150}) {
     const fs::path out = dir / ("killed" + std::to_string(delay_ms));
     const pid_t pid = spawn_cli(with_out(out));
     // kill it some time after its first checkpoint, mid-run

@@ -32,9 +32,11 @@ struct StateFileInfo {
 //   /contacts    pairs[Nc][2] (int32, particle indices), overlap[Nc], normal_force[Nc], branch[Nc][3],
 //                tangential_force[Nc][3], sliding[Nc] (int32, 1 at the Coulomb limit)
 // Every dataset (checkpoints' too) carries an attribute `checksum` (uint64): FNV-1a (64 bit) of its values'
-// bytes, each value little-endian. Version 3 adds it; versions 1 and 2 have none.
-// read_state reads versions 1 to 3, verifies every checksum present (a version 3 dataset without one is
-// refused) and checks what a run could have written: at least two particles,
+// bytes, each value little-endian; the file and a checkpoint's engine and neighbors groups carry
+// `attributes_checksum`, the same over their other attributes in name order (each name with its terminating
+// NUL, then integers as int64, reals as double, strings as their bytes). Version 3 adds them; versions 1 and 2
+// have none. read_state reads versions 1 to 3, verifies every checksum present (a version 3 file missing one
+// is refused) and checks what a run could have written: at least two particles,
 // finite values, unique ids, solid fraction < 1, contacts i != j whose overlaps match the positions and radii
 // to 1e-9 of a diameter; a dataset longer than the file is refused before it is read. A frictionless sample's file without
 // tangential_force and sliding reads with zero tangential forces; a frictional one (angular_velocity present)
