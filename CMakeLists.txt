@@ -6,9 +6,16 @@ option(GRAINSTATE_ENABLE_TESTS "Build the GoogleTest suite" ON)
 option(GRAINSTATE_ENABLE_BENCH "Build the benchmarks in bench/" ON)
 option(GRAINSTATE_NATIVE "Host-only builds: compile the kernels for this machine's CPU (-march=native, +15-30 %
   measured here). OFF for binaries that must run on other x86-64 machines." ON)
-set(GRAINSTATE_MAX_LANES "8" CACHE STRING "Host pair loop: at most this many list slots per SIMD pack (8: AVX-512
-  where the CPU has it, else 4 with AVX; 4: AVX-width packs even on AVX-512 machines)")
-set_property(CACHE GRAINSTATE_MAX_LANES PROPERTY STRINGS 4 8)
+# The host pair loop's fast path, chosen per CPU from what the compiler reports for the kernels' flags
+# (cmake/cpu_choice.cmake; printed by `grainstate backends` and bench_dense_steps):
+set(GRAINSTATE_LANES "auto" CACHE STRING "Host pair loop: list slots per SIMD pack (auto: 8 where the compiler
+  has AVX-512F, 4 with AVX, else 1; or 1, 4, 8)")
+set_property(CACHE GRAINSTATE_LANES PROPERTY STRINGS auto 1 4 8)
+set(GRAINSTATE_TRANSPOSE "auto" CACHE STRING "Host pair loop: rows between memory and lanes by transposition
+  (auto: ON with eight lanes and AVX-512VL; ON, OFF)")
+set_property(CACHE GRAINSTATE_TRANSPOSE PROPERTY STRINGS auto ON OFF)
+set(GRAINSTATE_PREFETCH "auto" CACHE STRING "Host pair loop: prefetch partner rows this many list slots ahead
+  (auto: 64; 0: no software prefetch)")
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -78,15 +85,15 @@ set(GS_WARN -Wall -Wextra -Wno-unused-parameter)
 
 # ---- kernels: device code, Kokkos only ---------------------------------------------------------
 add_library(gs_kernels
+  kernels/build_features.cpp
   kernels/cell_control.cpp
   kernels/engine.cpp)
 target_include_directories(gs_kernels PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/kernels)
 target_link_libraries(gs_kernels PUBLIC Kokkos::kokkos)
 target_compile_options(gs_kernels PRIVATE $<$<COMPILE_LANGUAGE:CXX>:${GS_WARN}> ${GS_NATIVE})
-if(NOT GRAINSTATE_MAX_LANES MATCHES "^(4|8)$")
-  message(FATAL_ERROR "GRAINSTATE_MAX_LANES must be 4 or 8, not '${GRAINSTATE_MAX_LANES}'")
-endif()
-target_compile_definitions(gs_kernels PRIVATE GS_MAX_LANES=${GRAINSTATE_MAX_LANES})
+include(cmake/cpu_choice.cmake)
+gs_cpu_choice(GS_CPU_DEFINITIONS)
+target_compile_definitions(gs_kernels PRIVATE ${GS_CPU_DEFINITIONS})
 
 # ---- analysis: host code on snapshots (Eigen), no Kokkos ---------------------------------------
 add_library(gs_analysis

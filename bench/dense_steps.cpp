@@ -1,14 +1,22 @@
-// Throughput of the frictionless engine on dense packings: particle-steps per second and bytes per
+// Throughput of the engines on dense packings: particle-steps per second, memory traffic and bytes per
 // particle, for 4k, 32k and 256k beads, on the serial backend (1 thread) and OpenMP (all threads).
 //
 //   build/bin/bench_dense_steps [--steps N] [--sizes 4096,32768,262144] [--backends serial,openmp] [--friction MU]
-//                               [--lammps DIR] [--sort N] [--packing FILE.h5]
+//                               [--lammps DIR] [--sort N] [--packing FILE.h5] [--triad-mib M] [--profile]
 //
 // --lammps DIR also writes each size's packing as DIR/packing_<N>.data (LAMMPS atom_style sphere), so that
 // bench/lammps_side_by_side.sh times LAMMPS on the identical configuration. --sort N reorders the
 // particles spatially every N list builds (EngineConfig::sort_interval). --packing FILE.h5 reads the base
 // packing from FILE.h5 when it exists and otherwise prepares it and writes it there (saves the 42000
 // preparation steps when comparing builds).
+//
+// The first line names the CPU and the kernels' fast path (build_features()). Memory traffic: the bytes a
+// step moves per bead (step_traffic(), from the Views' row sizes and the list's slots per bead at the end of
+// the run), the rate that makes at the measured throughput, and its fraction of the STREAM triad's best on
+// as many threads (stream_triad.hpp; 3 arrays of M MiB, default 256; --triad-mib 0 skips it).
+// --profile adds a table of where the step time goes: the three step kernels (kick + drift, pair loop,
+// gather + second kick), timed by Kokkos Tools callbacks, the list rebuilds (Engine::neighbor_seconds), and
+// the rest (the host's cell dynamics, launch and reduction overheads).
 //
 // The packing: a 16^3 simple-cubic lattice (spacing 1.6 d, jitter 0.2 d) compressed at constant strain
 // rate to Phi = 0.645 over 40000 steps of 2e-8 s and relaxed 2000 steps (the protocol of the LAMMPS
@@ -21,11 +29,14 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 #include "grainstate/initial.hpp"
 #include "grainstate/io.hpp"
+#include "grainstate/kernels/build_features.hpp"
 #include "grainstate/kernels/engine.hpp"
+#include "stream_triad.hpp"
 
 namespace {
 
@@ -105,23 +116,125 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
+// Seconds spent in each kernel (by label) while registered: Kokkos Tools callbacks, in-process.
+namespace kernel_clock {
+using Clock = std::chrono::steady_clock;
+std::map<std::string, double> seconds;
+std::map<std::uint64_t, std::pair<std::string, Clock::time_point>> open;
+std::uint64_t next_id = 0;
+void begin(const char* name, std::uint32_t, std::uint64_t* id) {
+  *id = next_id++;
+  open[*id] = {name, Clock::now()};
+}
+void end(std::uint64_t id) {
+  const auto it = open.find(id);
+  if (it == open.end()) return;
+  seconds[it->second.first] += std::chrono::duration<double>(Clock::now() - it->second.second).count();
+  open.erase(it);
+}
+void start() {
+  namespace kt = Kokkos::Tools::Experimental;
+  seconds.clear();
+  kt::set_begin_parallel_for_callback(begin);
+  kt::set_begin_parallel_reduce_callback(begin);
+  kt::set_begin_parallel_scan_callback(begin);
+  kt::set_end_parallel_for_callback(end);
+  kt::set_end_parallel_reduce_callback(end);
+  kt::set_end_parallel_scan_callback(end);
+}
+void stop() {
+  namespace kt = Kokkos::Tools::Experimental;
+  kt::set_begin_parallel_for_callback(nullptr);
+  kt::set_begin_parallel_reduce_callback(nullptr);
+  kt::set_begin_parallel_scan_callback(nullptr);
+  kt::set_end_parallel_for_callback(nullptr);
+  kt::set_end_parallel_reduce_callback(nullptr);
+  kt::set_end_parallel_scan_callback(nullptr);
+}
+double prefixed(const std::string& prefix) {
+  double t = 0;
+  for (const auto& [name, s] : seconds)
+    if (name.rfind(prefix, 0) == 0) t += s;
+  return t;
+}
+}  // namespace kernel_clock
+
+struct Options {
+  long steps = 1000;
+  std::size_t triad_mib = 256;
+  bool profile = false;
+  std::string lammps_dir;
+};
+// What the runs found besides their table rows.
+struct Findings {
+  std::map<int, double> triad;  // the STREAM triad's best GB/s by thread count
+  std::string profile_rows;     // the --profile table's rows, printed after the throughput table
+};
+
+// The STREAM triad's best on `threads` threads, measured once per thread count (0: not measured).
+double triad_gbps(const Options& o, Findings& found, int threads) {
+  if (o.triad_mib == 0) return 0;
+  if (!found.triad.count(threads))
+    found.triad[threads] = gs::bench::stream_triad(o.triad_mib * 1024 * 1024 / sizeof(double), threads, 10).best_gbps;
+  return found.triad[threads];
+}
+
+// One timed run of `steps` steps of the packing `st` on backend b: a row of the table.
+void time_backend(const gs::State& st, const std::string& b, const Options& o, Findings& found) {
+  auto e = gs::make_engine(st, base_config(b));
+  e->advance(20);  // warm-up
+  const int r0 = e->report().rebuilds;
+  const double nb0 = e->neighbor_seconds();
+  if (o.profile) kernel_clock::start();
+  const auto t0 = std::chrono::steady_clock::now();
+  e->advance(o.steps);
+  const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  if (o.profile) kernel_clock::stop();
+  const double n = static_cast<double>(st.particles.size());
+  const double rebuild = e->neighbor_seconds() - nb0;
+  const auto slots = static_cast<std::size_t>(e->checkpoint().neighbors.offsets.back());
+  const gs::StepTraffic traffic = gs::step_traffic(*e, st.particles.size(), slots);
+  const double gbps = traffic.total() * o.steps / sec * 1e-9;
+  const double triad = triad_gbps(o, found, e->concurrency());
+  fmt::print("| {} | {} | {} | {} | {:.2f} | {:.2f} | {} | {:.1f} % | {:.3g} | {:.0f} | {:.0f} | {:.1f} | {} | {:.0f} |\n",
+             st.particles.size(), b, e->concurrency(), o.steps, e->report().contacts / n, slots / n,
+             e->report().rebuilds - r0, 100 * rebuild / sec, n * o.steps / sec, traffic.total() / n,
+             traffic.forces / n, gbps,
+             triad > 0 ? fmt::format("{:.0f} %", 100 * gbps / triad) : std::string("–"), e->device_bytes() / n);
+  if (o.profile) {
+    const double kick_drift = kernel_clock::prefixed("grainstate::integrate::kick_drift");
+    const double pair = kernel_clock::prefixed("grainstate::contacts::hertz");
+    const double gather = kernel_clock::prefixed("grainstate::integrate::gather_kick");
+    const double other = sec - kick_drift - pair - gather - rebuild;
+    const double ns = 1e9 / (n * o.steps);
+    auto cell = [&](double t) { return fmt::format("{:.1f} % ({:.1f} ns)", 100 * t / sec, t * ns); };
+    found.profile_rows += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} ns |\n", st.particles.size(), b,
+                                e->concurrency(), cell(kick_drift), cell(pair), cell(gather), cell(rebuild),
+                                cell(other), sec * ns);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   setenv("OMP_PROC_BIND", "spread", 0);
   setenv("OMP_PLACES", "threads", 0);
   Kokkos::ScopeGuard guard(argc, argv);
-  long steps = 1000;
+  Options o;
+  Findings found;
   std::vector<std::string> sizes = {"4096", "32768", "262144"}, backends = gs::available_backends();
-  std::string lammps_dir, packing_file;
-  for (int i = 1; i + 1 < argc; ++i) {
-    if (!std::strcmp(argv[i], "--steps")) steps = std::atol(argv[++i]);
+  std::string packing_file;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--profile")) o.profile = true;
+    else if (i + 1 == argc) break;
+    else if (!std::strcmp(argv[i], "--steps")) o.steps = std::atol(argv[++i]);
     else if (!std::strcmp(argv[i], "--sizes")) sizes = split(argv[++i]);
     else if (!std::strcmp(argv[i], "--backends")) backends = split(argv[++i]);
     else if (!std::strcmp(argv[i], "--friction")) g_friction = std::atof(argv[++i]);
-    else if (!std::strcmp(argv[i], "--lammps")) lammps_dir = argv[++i];
+    else if (!std::strcmp(argv[i], "--lammps")) o.lammps_dir = argv[++i];
     else if (!std::strcmp(argv[i], "--sort")) g_sort = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--packing")) packing_file = argv[++i];
+    else if (!std::strcmp(argv[i], "--triad-mib")) o.triad_mib = std::strtoul(argv[++i], nullptr, 10);
   }
   const double mu = g_friction;
   gs::State base;
@@ -139,30 +252,30 @@ int main(int argc, char** argv) {
       gs::write_state(packing_file, snap, {});
     }
   }
+  fmt::print("{}\n", gs::build_features().summary());
   fmt::print("{} engine (mu = {})\n\n", mu > 0 ? "Hertz-Mindlin" : "frictionless Hertz", mu);
-  fmt::print("| beads | backend | threads | steps | contacts/bead | rebuilds | rebuild share | particle-steps/s | bytes/bead |\n");
-  fmt::print("|---:|---|---:|---:|---:|---:|---:|---:|---:|\n");
+  fmt::print("| beads | backend | threads | steps | contacts/bead | slots/bead | rebuilds | rebuild share | "
+             "particle-steps/s | traffic B/bead/step | of which pair loop | GB/s | of triad | bytes/bead |\n");
+  fmt::print("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& sz : sizes) {
     const int m = static_cast<int>(std::lround(std::cbrt(std::stod(sz) / base.particles.size())));
     const auto st = tile(base, std::max(1, m));
-    if (!lammps_dir.empty()) {
+    if (!o.lammps_dir.empty()) {
       gs::Snapshot snap;
       snap.state = st;
-      gs::write_lammps_data(fmt::format("{}/packing_{}.data", lammps_dir, st.particles.size()), snap);
+      gs::write_lammps_data(fmt::format("{}/packing_{}.data", o.lammps_dir, st.particles.size()), snap);
     }
-    for (const auto& b : backends) {
-      auto e = gs::make_engine(st, base_config(b));
-      e->advance(20);  // warm-up
-      const int r0 = e->report().rebuilds;
-      const double nb0 = e->neighbor_seconds();
-      const auto t0 = std::chrono::steady_clock::now();
-      e->advance(steps);
-      const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const double n = static_cast<double>(st.particles.size());
-      fmt::print("| {} | {} | {} | {} | {:.2f} | {} | {:.1f} % | {:.3g} | {:.0f} |\n", st.particles.size(), b,
-                 e->concurrency(), steps, e->report().contacts / n, e->report().rebuilds - r0,
-                 100 * (e->neighbor_seconds() - nb0) / sec, n * steps / sec, e->device_bytes() / n);
-    }
+    for (const auto& b : backends) time_backend(st, b, o, found);
+  }
+  if (o.triad_mib > 0) {
+    fmt::print("\nSTREAM triad, 3 x {} MiB, best of 10:", o.triad_mib);
+    for (const auto& [t, g] : found.triad) fmt::print(" {:.1f} GB/s on {} thread{}", g, t, t > 1 ? "s" : "");
+    fmt::print("\n");
+  }
+  if (o.profile) {
+    fmt::print("\nWhere the step time goes (share of the timed run, and ns per particle-step):\n\n");
+    fmt::print("| beads | backend | threads | kick + drift | pair loop | gather + kick | list rebuilds | other | step |\n");
+    fmt::print("|---:|---|---:|---|---|---|---|---|---:|\n{}", found.profile_rows);
   }
   return 0;
 }

@@ -43,9 +43,9 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl_va
 # 4096 m^3); it also writes that packing's LAMMPS data file
 grainstate_run() {
   OMP_NUM_THREADS=$ranks "${pin[@]}" "$bench" --friction 0.3 --steps "$steps" --sizes "$1" --backends $backend \
-    --lammps "$work" --packing "$work/base.h5" > "$work/grainstate.md" 2>> "$work/grainstate.err" ||
+    --lammps "$work" --packing "$work/base.h5" --triad-mib 0 > "$work/grainstate.md" 2>> "$work/grainstate.err" ||
     { cat "$work/grainstate.err" >&2; exit 1; }
-  awk -F'|' '$2 + 0 > 0 { gsub(/ /, "", $2); gsub(/ /, "", $9); print $2, $9 }' "$work/grainstate.md" | tail -1
+  awk -F'|' '$2 + 0 > 0 { gsub(/ /, "", $2); gsub(/ /, "", $10); print $2, $10 }' "$work/grainstate.md" | tail -1
 }
 lammps_run() {
   "${pin[@]}" mpirun -np "$ranks" --bind-to "$bind" lmp -in "$root/bench/lammps/in.side_by_side" -var data "$work/packing_$1.data" \
@@ -69,3 +69,6 @@ for n in ${sizes//,/ }; do
   done
   echo "| $beads | $ranks | $(printf '%.3g' "$lb") | $ranks | $(printf '%.3g' "$gb") | $(awk -v a="$gb" -v b="$lb" 'BEGIN { printf "%.2f", a / b }') | $rmin – $rmax |"
 done
+echo
+head -1 "$work/grainstate.md"   # the CPU and the kernels' fast path (build_features())
+echo "$(lmp -h | grep -m1 '^Large-scale') | load after the runs: $(cut -d' ' -f1-3 /proc/loadavg)"

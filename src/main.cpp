@@ -20,6 +20,7 @@
 
 #include "campaign/cli.hpp"
 #include "grainstate/io.hpp"
+#include "grainstate/kernels/build_features.hpp"
 #include "grainstate/kernels/errors.hpp"
 #include "grainstate/probe.hpp"
 #include "grainstate/report.hpp"
@@ -280,6 +281,7 @@ int main(int argc, char** argv) {
   try {
     if (*backends) {
       for (const auto& b : gs::available_backends()) std::cout << b << "\n";
+      std::cout << gs::build_features().summary() << "\n";  // the CPU and the host fast path's choices
       return 0;
     }
     if (*analyze) return analyze_command(analyze_args);

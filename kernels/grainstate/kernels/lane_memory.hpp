@@ -5,10 +5,10 @@
 //  - the lanes' consecutive slot rows (SlotOutput: [F] or [F C]): contiguous stores;
 //  - the lanes' consecutive entries of column-major per-slot data (the tangential history): one vector
 //    load or store per column.
-// With eight lanes and AVX-512VL, rows move by transposition: one 256-bit load per row (x | radius and
+// With eight lanes and GS_ROW_TRANSPOSE (build_features.hpp: AVX-512VL), rows move by transposition: one 256-bit load per row (x | radius and
 // v | mass are rows of four; omega's rows of three are read with a masked load, so its last row is safe) and
 // a few permutations, and eight slot rows leave as three (width 3) or six (width 6) full vector stores.
-// Elsewhere (four lanes) a pack is built from one braced list of scalar loads, and stored lane by lane.
+// Elsewhere a pack is built from one braced list of scalar loads, and stored lane by lane.
 #include <utility>
 
 #include "grainstate/kernels/rows.hpp"
@@ -24,7 +24,7 @@ KOKKOS_FORCEINLINE_FUNCTION Pack gather(const View& v, const int (&at)[kLanes], 
   return Pack{v(at[L], c)...};
 }
 
-#if defined(GS_LANES_AVX512VL)
+#if GS_LANES_TRANSPOSED
 typedef double Quad __attribute__((vector_size(32)));
 // One row as four doubles: rows of three by a masked load (their fourth element is not read, and reads zero).
 template <int W>

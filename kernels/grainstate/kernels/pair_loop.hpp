@@ -30,8 +30,8 @@ struct LaneSums {
   Pack virial[6]{};  // kSxx .. kSxy
   Pack damping{}, friction{}, loss{}, fresh{};
 };
-// How many slots ahead the pair loop prefetches the partners' rows.
-constexpr int kPrefetchSlots = 64;
+// How many slots ahead the pair loop prefetches the partners' rows (build_features.hpp; 0: not at all).
+constexpr int kPrefetchSlots = GS_PREFETCH_SLOTS;
 #endif
 
 // The pair loop over list slots, `Chunk` consecutive slots per work item (host backends: kLanes slots at
@@ -110,7 +110,7 @@ struct PairForces {
     }
     // the partners of a later group: their rows are scattered (the list's own streams are prefetched by the
     // hardware)
-    if (k0 + kPrefetchSlots + kLanes <= slots)
+    if (kPrefetchSlots > 0 && k0 + kPrefetchSlots + kLanes <= slots)
       for (int l = 0; l < kLanes; ++l) {
         const int jp = neighbors(k0 + kPrefetchSlots + l);
         x.prefetch(jp);

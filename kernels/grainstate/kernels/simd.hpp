@@ -1,17 +1,17 @@
 #pragma once
 // Lanes for the host pair loop: kLanes list slots evaluated at once in SIMD registers (GCC/Clang vector
-// extensions on x86-64: eight with AVX-512, four with AVX; GRAINSTATE_NATIVE enables what the machine has,
-// and GRAINSTATE_LANES=4 caps an AVX-512 build at four). Device passes, other compilers and builds without AVX
-// evaluate one slot at a time (GS_HAVE_LANES is 0); only the pair loop's translation unit instantiates
-// anything on lanes. The contact law is written once, on `double` or on a Pack, with the operations below
-// and those in vec3.hpp. The lane count changes no bits of a slot's result (every lane does the scalar
-// arithmetic; -ffp-contract=off), only the order in which the pair loop adds its per-step sums.
+// extensions on x86-64: eight with AVX-512, four with AVX). The lane count is a build-time choice per CPU
+// (GS_LANES, build_features.hpp; CMake option GRAINSTATE_LANES). Device passes, other compilers and builds
+// without AVX evaluate one slot at a time (GS_HAVE_LANES is 0); only the pair loop's translation unit
+// instantiates anything on lanes. The contact law is written once, on `double` or on a Pack, with the
+// operations below and those in vec3.hpp. The lane count changes no bits of a slot's result (every lane does
+// the scalar arithmetic; -ffp-contract=off), only the order in which the pair loop adds its per-step sums.
 #include <utility>
 
+#include "grainstate/kernels/build_features.hpp"
 #include "grainstate/kernels/vec3.hpp"
 
-#if (defined(__GNUC__) || defined(__clang__)) && !defined(__CUDA_ARCH__) && !defined(__HIP_DEVICE_COMPILE__) && \
-    !defined(__NVCC__) && defined(__x86_64__) && defined(__AVX__)
+#if GS_SIMD_LANES > 1
 #define GS_HAVE_LANES 1
 #include <immintrin.h>
 #else
@@ -21,14 +21,7 @@
 #if GS_HAVE_LANES
 namespace gs {
 
-#if defined(__AVX512F__) && !(defined(GS_MAX_LANES) && GS_MAX_LANES < 8)
-#if defined(__AVX512VL__)
-#define GS_LANES_AVX512VL 1  // masked 256-bit loads: rows move between memory and lanes by transposition
-#endif
-constexpr int kLanes = 8;
-#else
-constexpr int kLanes = 4;
-#endif
+constexpr int kLanes = GS_SIMD_LANES;
 typedef double Pack __attribute__((vector_size(8 * kLanes)));
 using PackMask = decltype(Pack{} < Pack{});  // lanes of all ones (true) or zeros
 
@@ -37,7 +30,7 @@ inline Pack select(PackMask c, Pack a, Pack b) { return c ? a : b; }
 inline Pack select(PackMask c, double a, Pack b) { return c ? splat(a) : b; }
 inline Pack select(PackMask c, Pack a, double b) { return c ? a : splat(b); }
 inline Pack select(PackMask c, double a, double b) { return c ? splat(a) : splat(b); }
-#if defined(__AVX512F__) && !(defined(GS_MAX_LANES) && GS_MAX_LANES < 8)
+#if GS_SIMD_LANES == 8
 // (GCC 12 warns, wrongly, that the intrinsic's _mm512_undefined_pd() pass-through is uninitialised)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wuninitialized"
