@@ -13,7 +13,9 @@
 // The first line names the CPU and the kernels' fast path (build_features()). Memory traffic: the bytes a
 // step moves per bead (step_traffic(), from the Views' row sizes and the list's slots per bead at the end of
 // the run), the rate that makes at the measured throughput, and its fraction of the STREAM triad's best on
-// as many threads (stream_triad.hpp; 3 arrays of M MiB, default 256; --triad-mib 0 skips it).
+// as many threads (stream_triad.hpp; 3 arrays of M MiB, default 256; --triad-mib 0 skips it). "per
+// CPU-second": particle-steps per second of the process's CPU time (a one-thread run's throughput without
+// the time it waited for a shared core; with threads, their waits at barriers count).
 // --profile adds a table of where the step time goes: the three step kernels (kick + drift, pair loop,
 // gather + second kick), timed by Kokkos Tools callbacks, the list rebuilds (Engine::neighbor_seconds), and
 // the rest (the host's cell dynamics, launch and reduction overheads).
@@ -27,6 +29,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <cstring>
 #include <filesystem>
 #include <map>
@@ -116,20 +119,40 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
-// Seconds spent in each kernel (by label) while registered: Kokkos Tools callbacks, in-process.
+// CPU seconds used by this process (all its threads), and by the calling thread: on a shared machine a
+// one-thread run's throughput per CPU second leaves out the time the thread waited for the core.
+double cpu_seconds(clockid_t clock) {
+  timespec t{};
+  clock_gettime(clock, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+double process_cpu_seconds() { return cpu_seconds(CLOCK_PROCESS_CPUTIME_ID); }
+
+// Wall and calling-thread CPU seconds spent in each kernel (by label) while registered: Kokkos Tools
+// callbacks, in-process (the thread that launches runs a share of every host kernel).
 namespace kernel_clock {
 using Clock = std::chrono::steady_clock;
-std::map<std::string, double> seconds;
-std::map<std::uint64_t, std::pair<std::string, Clock::time_point>> open;
+struct Times {
+  double wall = 0, cpu = 0;
+};
+struct Open {
+  std::string name;
+  Clock::time_point wall;
+  double cpu;
+};
+std::map<std::string, Times> seconds;
+std::map<std::uint64_t, Open> open;
 std::uint64_t next_id = 0;
 void begin(const char* name, std::uint32_t, std::uint64_t* id) {
   *id = next_id++;
-  open[*id] = {name, Clock::now()};
+  open[*id] = {name, Clock::now(), cpu_seconds(CLOCK_THREAD_CPUTIME_ID)};
 }
 void end(std::uint64_t id) {
   const auto it = open.find(id);
   if (it == open.end()) return;
-  seconds[it->second.first] += std::chrono::duration<double>(Clock::now() - it->second.second).count();
+  Times& t = seconds[it->second.name];
+  t.wall += std::chrono::duration<double>(Clock::now() - it->second.wall).count();
+  t.cpu += cpu_seconds(CLOCK_THREAD_CPUTIME_ID) - it->second.cpu;
   open.erase(it);
 }
 void start() {
@@ -151,10 +174,13 @@ void stop() {
   kt::set_end_parallel_reduce_callback(nullptr);
   kt::set_end_parallel_scan_callback(nullptr);
 }
-double prefixed(const std::string& prefix) {
-  double t = 0;
+Times prefixed(const std::string& prefix) {
+  Times t;
   for (const auto& [name, s] : seconds)
-    if (name.rfind(prefix, 0) == 0) t += s;
+    if (name.rfind(prefix, 0) == 0) {
+      t.wall += s.wall;
+      t.cpu += s.cpu;
+    }
   return t;
 }
 }  // namespace kernel_clock
@@ -187,8 +213,10 @@ void time_backend(const gs::State& st, const std::string& b, const Options& o, F
   const double nb0 = e->neighbor_seconds();
   if (o.profile) kernel_clock::start();
   const auto t0 = std::chrono::steady_clock::now();
+  const double cpu0 = process_cpu_seconds();
   e->advance(o.steps);
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double cpu = process_cpu_seconds() - cpu0;
   if (o.profile) kernel_clock::stop();
   const double n = static_cast<double>(st.particles.size());
   const double rebuild = e->neighbor_seconds() - nb0;
@@ -196,21 +224,24 @@ void time_backend(const gs::State& st, const std::string& b, const Options& o, F
   const gs::StepTraffic traffic = gs::step_traffic(*e, st.particles.size(), slots);
   const double gbps = traffic.total() * o.steps / sec * 1e-9;
   const double triad = triad_gbps(o, found, e->concurrency());
-  fmt::print("| {} | {} | {} | {} | {:.2f} | {:.2f} | {} | {:.1f} % | {:.3g} | {:.0f} | {:.0f} | {:.1f} | {} | {:.0f} |\n",
+  fmt::print("| {} | {} | {} | {} | {:.2f} | {:.2f} | {} | {:.1f} % | {:.3g} | {:.3g} | {:.0f} | {:.0f} | {:.1f} | {} | {:.0f} |\n",
              st.particles.size(), b, e->concurrency(), o.steps, e->report().contacts / n, slots / n,
-             e->report().rebuilds - r0, 100 * rebuild / sec, n * o.steps / sec, traffic.total() / n,
+             e->report().rebuilds - r0, 100 * rebuild / sec, n * o.steps / sec, n * o.steps / cpu, traffic.total() / n,
              traffic.forces / n, gbps,
              triad > 0 ? fmt::format("{:.0f} %", 100 * gbps / triad) : std::string("–"), e->device_bytes() / n);
   if (o.profile) {
-    const double kick_drift = kernel_clock::prefixed("grainstate::integrate::kick_drift");
-    const double pair = kernel_clock::prefixed("grainstate::contacts::hertz");
-    const double gather = kernel_clock::prefixed("grainstate::integrate::gather_kick");
-    const double other = sec - kick_drift - pair - gather - rebuild;
+    const auto kick_drift = kernel_clock::prefixed("grainstate::integrate::kick_drift");
+    const auto pair = kernel_clock::prefixed("grainstate::contacts::hertz");
+    const auto gather = kernel_clock::prefixed("grainstate::integrate::gather_kick");
+    const double other = sec - kick_drift.wall - pair.wall - gather.wall - rebuild;
     const double ns = 1e9 / (n * o.steps);
     auto cell = [&](double t) { return fmt::format("{:.1f} % ({:.1f} ns)", 100 * t / sec, t * ns); };
-    found.profile_rows += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} ns |\n", st.particles.size(), b,
-                                e->concurrency(), cell(kick_drift), cell(pair), cell(gather), cell(rebuild),
-                                cell(other), sec * ns);
+    auto cell_cpu = [&](const kernel_clock::Times& t) {
+      return fmt::format("{:.1f} % ({:.1f} ns; CPU {:.1f} ns)", 100 * t.wall / sec, t.wall * ns, t.cpu * ns);
+    };
+    found.profile_rows += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {:.1f} ns |\n", st.particles.size(),
+                                      b, e->concurrency(), cell_cpu(kick_drift), cell_cpu(pair), cell_cpu(gather),
+                                      cell(rebuild), cell(other), sec * ns);
   }
 }
 
@@ -255,8 +286,8 @@ int main(int argc, char** argv) {
   fmt::print("{}\n", gs::build_features().summary());
   fmt::print("{} engine (mu = {})\n\n", mu > 0 ? "Hertz-Mindlin" : "frictionless Hertz", mu);
   fmt::print("| beads | backend | threads | steps | contacts/bead | slots/bead | rebuilds | rebuild share | "
-             "particle-steps/s | traffic B/bead/step | of which pair loop | GB/s | of triad | bytes/bead |\n");
-  fmt::print("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+             "particle-steps/s | per CPU-second | traffic B/bead/step | of which pair loop | GB/s | of triad | bytes/bead |\n");
+  fmt::print("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   for (const auto& sz : sizes) {
     const int m = static_cast<int>(std::lround(std::cbrt(std::stod(sz) / base.particles.size())));
     const auto st = tile(base, std::max(1, m));
@@ -273,7 +304,8 @@ int main(int argc, char** argv) {
     fmt::print("\n");
   }
   if (o.profile) {
-    fmt::print("\nWhere the step time goes (share of the timed run, and ns per particle-step):\n\n");
+    fmt::print("\nWhere the step time goes (share of the timed run's wall time, ns of wall time per particle-step, "
+               "and of the launching thread's CPU time):\n\n");
     fmt::print("| beads | backend | threads | kick + drift | pair loop | gather + kick | list rebuilds | other | step |\n");
     fmt::print("|---:|---|---:|---|---|---|---|---|---:|\n{}", found.profile_rows);
   }

@@ -6,8 +6,11 @@
 #include <set>
 
 #include "grainstate/initial.hpp"
+#include "grainstate/kernels/build_features.hpp"
+#include "grainstate/kernels/engine.hpp"
 #include "grainstate/kernels/neighbor_list.hpp"
 #include "grainstate/kernels/particles.hpp"
+#include "testing_samples.hpp"
 
 namespace {
 
@@ -214,6 +217,36 @@ TYPED_TEST(NeighborListTest, SmallBoxWithOneBinPerAxis) {
   EXPECT_THROW(list.build(p.x, tiny, range, 0.1 * range), gs::SimulationError);
   EXPECT_EQ(g_pushes, 2);
   EXPECT_EQ(g_open_regions, 0) << "the region closes on the way out of the exception";
+}
+
+// The fast path's choices are reported as compiled, in one line; the list's slots enter the step's traffic
+// with the layout's row sizes (bench_dense_steps reports it).
+TEST(BuildFeatures, OneLineNamesTheCpuAndTheChoices) {
+  const gs::BuildFeatures b = gs::build_features();
+  EXPECT_TRUE(b.lanes == 1 || b.lanes == 4 || b.lanes == 8) << b.lanes;
+  EXPECT_TRUE(!b.transposed || b.lanes == 8) << "transposition is written for eight lanes";
+  EXPECT_GE(b.prefetch_slots, 0);
+  const std::string line = b.summary();
+  EXPECT_EQ(line.find('\n'), std::string::npos);
+  EXPECT_NE(line.find("CPU " + b.cpu), std::string::npos) << line;
+  EXPECT_NE(line.find(std::to_string(b.lanes) + (b.lanes == 1 ? " lane" : " lanes")), std::string::npos) << line;
+}
+
+GS_BACKEND_SUITE(StepTrafficTest);
+TEST_P(StepTrafficTest, RowsOfTheLayoutPerBeadAndPerSlot) {
+  auto config = gs::testing::squeezed_gas_config(GetParam());
+  config.material.friction = 0.3;
+  const auto e = gs::make_engine(gs::testing::squeezed_gas(200, 7), config);
+  const gs::StepTraffic a = gs::step_traffic(*e, 1000, 0), b = gs::step_traffic(*e, 1000, 5000);
+  const bool scatter = GetParam() == "serial";  // frictional, one thread: no slot rows (force_sinks.hpp)
+  // per bead: x | r and v | m rows (32 B) read and written, f, s_build read, mass; omega read and written,
+  // torque, radius read (+ f, torque cleared with the scatter)
+  EXPECT_DOUBLE_EQ(a.integrate, 1000 * (4 * 32 + 2 * 24 + 8 + 3 * 24 + 8 + (scatter ? 48 : 0)));
+  // per slot: owner, partner (4 B each), F_T and h read and written, [F C] written (48 B) or nothing
+  EXPECT_DOUBLE_EQ(b.forces - a.forces, 5000 * (8 + 2 * 32 + (scatter ? 0 : 48)));
+  // per slot: incoming index and [F C] read, where the forces are gathered
+  EXPECT_DOUBLE_EQ(b.gather - a.gather, scatter ? 0.0 : 5000 * (4 + 48));
+  EXPECT_DOUBLE_EQ(b.total(), b.integrate + b.forces + b.gather);
 }
 
 }  // namespace
