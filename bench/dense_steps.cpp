@@ -155,25 +155,20 @@ void end(std::uint64_t id) {
   t.cpu += cpu_seconds(CLOCK_THREAD_CPUTIME_ID) - it->second.cpu;
   open.erase(it);
 }
+void set_callbacks(void (*b)(const char*, std::uint32_t, std::uint64_t*), void (*e)(std::uint64_t)) {
+  namespace kt = Kokkos::Tools::Experimental;
+  kt::set_begin_parallel_for_callback(b);
+  kt::set_begin_parallel_reduce_callback(b);
+  kt::set_begin_parallel_scan_callback(b);
+  kt::set_end_parallel_for_callback(e);
+  kt::set_end_parallel_reduce_callback(e);
+  kt::set_end_parallel_scan_callback(e);
+}
 void start() {
-  namespace kt = Kokkos::Tools::Experimental;
   seconds.clear();
-  kt::set_begin_parallel_for_callback(begin);
-  kt::set_begin_parallel_reduce_callback(begin);
-  kt::set_begin_parallel_scan_callback(begin);
-  kt::set_end_parallel_for_callback(end);
-  kt::set_end_parallel_reduce_callback(end);
-  kt::set_end_parallel_scan_callback(end);
+  set_callbacks(begin, end);
 }
-void stop() {
-  namespace kt = Kokkos::Tools::Experimental;
-  kt::set_begin_parallel_for_callback(nullptr);
-  kt::set_begin_parallel_reduce_callback(nullptr);
-  kt::set_begin_parallel_scan_callback(nullptr);
-  kt::set_end_parallel_for_callback(nullptr);
-  kt::set_end_parallel_reduce_callback(nullptr);
-  kt::set_end_parallel_scan_callback(nullptr);
-}
+void stop() { set_callbacks(nullptr, nullptr); }
 Times prefixed(const std::string& prefix) {
   Times t;
   for (const auto& [name, s] : seconds)
