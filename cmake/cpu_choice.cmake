@@ -10,6 +10,7 @@
 include(CheckCXXSourceCompiles)
 
 function(gs_compiler_defines macro out)
+  unset(GS_CPU_HAS${macro} CACHE)  # probed at every configure: the kernels' flags may have changed
   set(CMAKE_REQUIRED_FLAGS "${GS_NATIVE}")
   set(CMAKE_REQUIRED_QUIET ON)
   check_cxx_source_compiles("
@@ -17,7 +18,11 @@ function(gs_compiler_defines macro out)
 #error no ${macro}
 #endif
 int main() { return 0; }" GS_CPU_HAS${macro})
-  set(${out} ${GS_CPU_HAS${macro}} PARENT_SCOPE)
+  if(GS_CPU_HAS${macro})
+    set(${out} ON PARENT_SCOPE)
+  else()
+    set(${out} OFF PARENT_SCOPE)
+  endif()
 endfunction()
 
 function(gs_cpu_choice out)
@@ -79,7 +84,7 @@ function(gs_cpu_choice out)
     message(FATAL_ERROR "GRAINSTATE_PREFETCH must be auto or a number of list slots, not '${GRAINSTATE_PREFETCH}'")
   endif()
 
-  message(STATUS "grainstate: host pair loop ${lanes} lanes, transposition ${transpose}, prefetch ${prefetch} slots "
-                 "(AVX-512F ${avx512f}, AVX-512VL ${avx512vl}, AVX ${avx} with '${GS_NATIVE}')")
+  message(STATUS "grainstate: host pair loop: lanes ${lanes}, transposition ${transpose}, prefetch ${prefetch} slots "
+                 "ahead (the compiler with '${GS_NATIVE}': AVX-512F ${avx512f}, AVX-512VL ${avx512vl}, AVX ${avx})")
   set(${out} GS_LANES=${lanes} GS_ROW_TRANSPOSE=${transpose} GS_PREFETCH_SLOTS=${prefetch} PARENT_SCOPE)
 endfunction()

@@ -5,9 +5,10 @@
 //  - the lanes' consecutive slot rows (SlotOutput: [F] or [F C]): contiguous stores;
 //  - the lanes' consecutive entries of column-major per-slot data (the tangential history): one vector
 //    load or store per column.
-// With eight lanes and GS_ROW_TRANSPOSE (build_features.hpp: AVX-512VL), rows move by transposition: one 256-bit load per row (x | radius and
-// v | mass are rows of four; omega's rows of three are read with a masked load, so its last row is safe) and
-// a few permutations, and eight slot rows leave as three (width 3) or six (width 6) full vector stores.
+// With eight lanes and GS_ROW_TRANSPOSE (build_features.hpp; it needs AVX-512VL), rows move by transposition:
+// one 256-bit load per row (x | radius and v | mass are rows of four; omega's rows of three are read with a
+// masked load, so its last row is safe) and a few permutations, and eight slot rows leave as three (width 3)
+// or six (width 6) full vector stores.
 // Elsewhere a pack is built from one braced list of scalar loads, and stored lane by lane.
 #include <utility>
 
