@@ -329,6 +329,26 @@ void write_neighbors_group(hid_t parent, const EngineCheckpoint::Neighbors& nl) 
   write_scalar_attr<double>(g, "skin", nl.skin);
 }
 
+// Where a FIRE relaxation stands: /checkpoint/fire, present only while the engine relaxes by FIRE.
+template <class Fire, class F>
+void fire_fields(Fire& s, F&& f) {
+  f("base_dt", s.base_dt);
+  f("alpha", s.alpha);
+  f("positive", s.positive);
+  f("steps", s.steps);
+  f("resets", s.resets);
+}
+
+void write_fire_group(hid_t parent, const FireState& s) {
+  Handle g = create_group(parent, "fire");
+  fire_fields(s, [&](const char* name, const auto& v) { write_scalar_attr(g, name, v); });
+}
+
+void read_fire_group(const Reader& r, FireState& s) {
+  s.active = true;
+  fire_fields(s, [&](const char* name, auto& v) { v = r.scalar_attr<std::decay_t<decltype(v)>>(name, "checkpoint/fire"); });
+}
+
 void write_history_group(hid_t parent, const EngineCheckpoint::History& h) {
   Handle g = create_group(parent, "history");
   write_dataset(g, "force", flat(h.force).data(), h.force.size(), 3);
@@ -392,6 +412,7 @@ void write_checkpoint(const std::string& path, const EngineCheckpoint& ck, const
     write_engine_group(g, ck);
     write_neighbors_group(g, ck.neighbors);
     if (ck.frictional()) write_history_group(g, ck.history);
+    if (ck.fire.active) write_fire_group(g, ck.fire);
   });
 }
 
@@ -407,6 +428,7 @@ EngineCheckpoint read_checkpoint(const std::string& path, RunPosition* pos, Stat
   read_engine_group(r, frictional, ck);
   read_neighbors_group(r, ck.state.particles.size(), ck.neighbors);
   if (frictional) read_history_group(r, ck.neighbors.neighbors.size(), ck.history);
+  if (H5Lexists(file, "checkpoint/fire", H5P_DEFAULT) > 0) read_fire_group(r, ck.fire);
   if (pos) {
     pos->stage = r.scalar_attr<int>("run_stage");
     pos->stage_first_step = r.scalar_attr<std::int64_t>("run_stage_first_step");

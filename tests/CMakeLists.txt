@@ -16,6 +16,7 @@ add_executable(grainstate_tests
   test_checkpoint_file.cpp
   test_campaign.cpp
   test_hostile_input.cpp
+  test_fire.cpp
   testing_samples.cpp)
 target_link_libraries(grainstate_tests PRIVATE gs_app gs_campaign GTest::gtest ${HDF5_C_LIBRARIES})
 gs_compile_on_host(grainstate_tests DEVICE test_main.cpp test_contact_law.cpp test_friction.cpp test_neighbors.cpp
@@ -46,5 +47,5 @@ ${GS_LMP_DEFINE}
 target_include_directories(grainstate_tests PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 add_dependencies(grainstate_tests grainstate)
 # The backend-invariance checks again with a single OpenMP thread (the discovered tests use two).
-add_test(NAME BackendInvariance.OneThread COMMAND grainstate_tests --gtest_filter=*MatchesSerialToRoundOff*:*TrajectoryIsBitwiseTheSerialOne*)
+add_test(NAME BackendInvariance.OneThread COMMAND grainstate_tests --gtest_filter=*MatchesSerialToRoundOff*:*TrajectoryIsBitwiseTheSerialOne*:*FireEngine*GivesTheSerialBits*)
 set_tests_properties(BackendInvariance.OneThread PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "grainstate/kernels/contact_formulas.hpp"
+#include "grainstate/kernels/fire_params.hpp"
 
 namespace gs {
 
@@ -51,10 +52,24 @@ struct EquilibriumParams {
 enum class StageKind { Compress, Triaxial, Dilate, Shake };
 const char* kind_name(StageKind kind);  // "compress", "triaxial", "dilate", "shake"
 
+// The [fire] section: FIRE's step schedule (FireParams, engine.hpp) for every stage relaxed by FIRE, and the
+// inertia of the cell coordinates in units of m_mean / N.
+// `handover`: a FIRE stage first runs damped dynamics until the Agnolin-Roux criterion holds with every
+// tolerance times this factor (the gas jammed and carrying its target), then FIRE (0: FIRE from the start).
+struct FireSceneParams : FireParams {
+  double cell_mass = 1.0;
+  double handover = 1000.0;
+};
+
+// How a stress-controlled stage equilibrates: "damped" (velocity Verlet with the contact dashpots) or "fire"
+// (FIRE minimisation of the enthalpy; frictionless stages).
+extern const char* const kMethodWords;  // the allowed values, for messages and docs
+
 // Each kind owns its keys; a key of another kind in a stage is an error naming it.
 struct CompressParams {  // isotropic stress control to `pressure` until equilibrium
   double pressure = 1e4;  // Pa
   std::int64_t max_steps = 2000000;
+  std::string method = "damped";
 };
 struct TriaxialParams {  // constant mean stress, sigma_3 raised level by level
   double pressure = 1e4;           // Pa, the constant mean stress P
@@ -62,6 +77,7 @@ struct TriaxialParams {  // constant mean stress, sigma_3 raised level by level
   double stress_step = 0.02;       // sigma_3 rises by this fraction of P per level (sigma_1 = sigma_2 fall by half)
   double max_ratio = 3.0;          // last level at or below this sigma_3 / sigma_1
   bool moduli = true;              // stiffness-matrix moduli (C11, C33) at every level
+  std::string method = "damped";
 };
 struct DilateParams {  // every coordinate and the cell scaled: all contacts open
   double factor = 1.005;
@@ -72,6 +88,8 @@ struct ShakeParams {  // random velocities, then elastic frictionless collisions
   double velocity = 0.1;                // RMS random velocity per component (m/s)
 };
 using StageKindParams = std::variant<CompressParams, TriaxialParams, DilateParams, ShakeParams>;
+// The `method` of a compress or triaxial stage; none for the other kinds.
+const std::string* stage_method(const StageKindParams& p);
 
 // Stages run in order on one sample. Material overrides (friction, damping_ratio) hold from their stage on.
 struct StageParams {
@@ -96,6 +114,7 @@ struct Scene {
   SampleParams sample;
   MaterialParams material;  // the engine's struct (contact_formulas.hpp)
   NumericsParams numerics;
+  FireSceneParams fire;
   EquilibriumParams equilibrium;
   std::vector<StageParams> stages;
   OutputParams output;

@@ -86,6 +86,18 @@ void check_time_steps(const Scene& scene, const SampleScales& sc) {
           scene.stages[k].name, dt, scene.material.young_modulus, sc.m_min, k, pressure));
   }
 }
+// A stage relaxed by FIRE needs the frictionless engine (no rotations): bad input otherwise, named.
+void check_methods(const Scene& scene, bool frictional) {
+  if (!frictional) return;
+  for (std::size_t k = 0; k < scene.stages.size(); ++k) {
+    const std::string* m = stage_method(scene.stages[k].params);
+    if (m && *m == "fire")
+      throw SceneError(fmt::format(
+          "stages.{}.method = \"fire\" (stage '{}') needs a frictionless scene: FIRE relaxes bead positions and the "
+          "cell, not rotations, and this scene has friction or a shake stage; use method = \"damped\"",
+          k, scene.stages[k].name));
+  }
+}
 }  // namespace
 
 struct RunContext::Start {
@@ -117,6 +129,7 @@ RunContext::RunContext(const Scene& s, const RunOptions& o, Start start)
   config.cell.mass = num.cell_mass_factor * scales.m_total;
   config.cell.damping = num.cell_damping;
   check_time_steps(scene, scales);
+  check_methods(scene, config.model == ContactModel::Frictional);
   config.time_step = stable_time_step(scene, scales, target, 0.0);
   engine = resuming() ? make_engine(start.checkpoint, config) : make_engine(start.initial, config, start.history);
   first_step = engine->report().step;
@@ -199,16 +212,42 @@ void RunContext::after_check(const std::string& stage, const StepReport& r, bool
   if (schedule_->checkpoint_due(r.step)) write_checkpoint();
 }
 
-bool RunContext::equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last) {
+Relaxation RunContext::relaxation(const std::string& method) const {
+  Relaxation r;
+  if (method != "fire") return r;
+  r.method = Relaxation::Method::Fire;
+  r.fire = scene.fire;
+  r.cell.length = n_particles * scales.d_mean;
+  r.cell.mass = scene.fire.cell_mass * scales.m_mean / n_particles;
+  return r;
+}
+
+bool RunContext::equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last,
+                             const std::string& method) {
   equilibrium.reset();
-  while (engine->report().step < last) {
+  // FIRE stages: damped dynamics until the handover criterion holds (checked before each advance, so that a
+  // run resumed from a checkpoint switches where the uninterrupted one did), FIRE from there on.
+  const bool fire = method == "fire";
+  bool fire_on = fire && engine->fire_state().active;  // a resumed FIRE stage continues by FIRE
+  EquilibriumParams loose = scene.equilibrium;
+  loose.force_tolerance *= scene.fire.handover;
+  loose.stress_tolerance *= scene.fire.handover;
+  loose.kinetic_tolerance *= scene.fire.handover;
+  AgnolinRoux handover(loose, scales.d_mean);
+  engine->set_relaxation(fire_on ? relaxation(method) : Relaxation{});
+  bool done = false;
+  while (!done && engine->report().step < last) {
+    if (fire && !fire_on && (scene.fire.handover == 0 || handover.met(engine->report(), sigma, target))) {
+      engine->set_relaxation(relaxation(method));
+      fire_on = true;
+    }
     const auto& r =
         engine->advance(std::min<std::int64_t>(scene.equilibrium.check_interval, last - engine->report().step));
-    const bool done = equilibrium.met(r, sigma, target);
+    done = equilibrium.met(r, sigma, target);
     after_check(stage, r, done);
-    if (done) return true;
   }
-  return false;
+  engine->set_relaxation(Relaxation{});
+  return done;
 }
 
 void RunContext::write_log_row(const StepReport& r) {
@@ -225,6 +264,10 @@ void RunContext::print_progress(const std::string& stage, const StepReport& r) {
              stage, r.step, r.time, solid_volume / r.volume(), r.pressure() / target, force_ratio(r),
              2.0 * r.contacts / n_particles, r.elastic_energy > 0 ? r.loaded_kinetic_energy / r.elastic_energy : 0.0,
              schedule_->progress_rate(r.step, Clock::now()));
+  const FireState& f = engine->fire_state();
+  if (f.active)
+    fmt::print(stderr, "[{}]   FIRE: dt/dt0 {:.3f}  alpha {:.3e}  resets {} in {} steps\n", stage, r.dt / f.base_dt,
+               f.alpha, f.resets, f.steps);
 }
 
 void RunContext::write_frame() {

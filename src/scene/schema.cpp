@@ -44,6 +44,7 @@ namespace {
 const Range kPressureRange = positive("Pa");
 const char* const kPressureDoc = "target pressure P (Pa); compress: a list expands into a sweep, one stage per value";
 const Range kMaxStepsRange = at_least(1);
+const char* const kMethodDoc = "how the stage equilibrates: damped dynamics or FIRE (frictionless; docs/relaxation.md)";
 const char* const kMaxStepsDoc = "step budget (triaxial: per level); an exhausted budget ends the stage unmet";
 
 }  // namespace
@@ -93,6 +94,24 @@ const std::vector<Field<NumericsParams>>& numerics_fields() {
   return f;
 }
 
+const std::vector<Field<FireSceneParams>>& fire_fields() {
+  using S = FireSceneParams;
+  static const std::vector<Field<S>> f = {
+      {"dt_max", &S::dt_max, positive("units of the stable step dt0"), "largest FIRE step / dt0"},
+      {"dt_min", &S::dt_min, positive("units of the stable step dt0"), "smallest FIRE step / dt0"},
+      {"dt_start", &S::dt_start, positive("units of the stable step dt0"), "first FIRE step / dt0"},
+      {"f_inc", &S::f_inc, above(1), "step growth per step once n_delay steps had F.v > 0"},
+      {"f_dec", &S::f_dec, in(0, 1, "()"), "step shrink at a reset (F.v <= 0)"},
+      {"alpha_start", &S::alpha_start, in(0, 1, "()"), "velocity mixing at a reset"},
+      {"f_alpha", &S::f_alpha, in(0, 1, "(]"), "mixing decay per step once n_delay steps had F.v > 0"},
+      {"n_delay", &S::n_delay, at_least(0), "steps with F.v > 0 before the step grows"},
+      {"cell_mass", &S::cell_mass, positive("units of m_mean / N"), "inertia of each cell coordinate N a ln L"},
+      {"handover", &S::handover, non_negative("0: FIRE from the first step"),
+       "damped dynamics until the criterion holds with every tolerance times this, then FIRE"},
+  };
+  return f;
+}
+
 const std::vector<Field<EquilibriumParams>>& equilibrium_fields() {
   using S = EquilibriumParams;
   static const std::vector<Field<S>> f = {
@@ -132,6 +151,7 @@ const std::vector<Field<CompressParams>>& kind_fields(const CompressParams*) {
   static const std::vector<Field<S>> f = {
       {"pressure", &S::pressure, kPressureRange, kPressureDoc},
       {"max_steps", &S::max_steps, kMaxStepsRange, kMaxStepsDoc},
+      {"method", &S::method, any(kMethodWords), kMethodDoc},
   };
   return f;
 }
@@ -144,6 +164,7 @@ const std::vector<Field<TriaxialParams>>& kind_fields(const TriaxialParams*) {
       {"stress_step", &S::stress_step, in(0, 0.5, "()"), "sigma_3 rises by this fraction of P per level"},
       {"max_ratio", &S::max_ratio, above(1), "no level beyond this sigma_3 / sigma_1"},
       {"moduli", &S::moduli, any(), "stiffness-matrix moduli at every level"},
+      {"method", &S::method, any(kMethodWords), kMethodDoc},
   };
   return f;
 }
@@ -228,6 +249,7 @@ std::vector<KeyInfo> scene_keys() {
   append(out, "sample", sample_fields());
   append(out, "material", material_fields());
   append(out, "numerics", numerics_fields());
+  append(out, "fire", fire_fields());
   append(out, "equilibrium", equilibrium_fields());
   append(out, "output", output_fields());
   out.push_back({"stages", "type", "string", "compress, triaxial, dilate, shake", "\"compress\"", "", kTypeDoc});

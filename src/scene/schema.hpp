@@ -57,9 +57,11 @@ struct MemberTypes<OutputParams> : MembersOf<OutputParams, std::int64_t, double>
 template <>
 struct MemberTypes<StageParams> : MembersOf<StageParams, std::string, std::optional<double>, bool> {};
 template <>
-struct MemberTypes<CompressParams> : MembersOf<CompressParams, double, std::int64_t> {};
+struct MemberTypes<CompressParams> : MembersOf<CompressParams, double, std::int64_t, std::string> {};
 template <>
-struct MemberTypes<TriaxialParams> : MembersOf<TriaxialParams, double, std::int64_t, bool> {};
+struct MemberTypes<TriaxialParams> : MembersOf<TriaxialParams, double, std::int64_t, bool, std::string> {};
+template <>
+struct MemberTypes<FireSceneParams> : MembersOf<FireSceneParams, double, int> {};
 template <>
 struct MemberTypes<DilateParams> : MembersOf<DilateParams, double> {};
 template <>
@@ -78,6 +80,7 @@ struct Field {
 const std::vector<Field<SampleParams>>& sample_fields();
 const std::vector<Field<MaterialParams>>& material_fields();
 const std::vector<Field<NumericsParams>>& numerics_fields();
+const std::vector<Field<FireSceneParams>>& fire_fields();
 const std::vector<Field<EquilibriumParams>>& equilibrium_fields();
 const std::vector<Field<OutputParams>>& output_fields();
 // [[stages]]: the keys every kind has (`type` is read first, to choose the kind's rows)...

@@ -12,7 +12,7 @@ StageOutcome CompressStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
   if (!s.resumed) ctx.retime(ctx.engine->report().max_contact_frequency);
   const double P = ctx.target;
   StageOutcome out;
-  out.goal_reached = ctx.equilibrate(s.stage.name, {P, P, P}, s.first_step + p_.max_steps);
+  out.goal_reached = ctx.equilibrate(s.stage.name, {P, P, P}, s.first_step + p_.max_steps, p_.method);
   out.steps = ctx.engine->report().step - s.first_step;
   if (!out.goal_reached) entry["unmet"] = ctx.equilibrium.unmet().describe();
   return out;

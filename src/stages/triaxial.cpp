@@ -75,7 +75,7 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     ctx.config.cell = ctx.stress_control(sigma);
     ctx.engine->set_cell_control(ctx.config.cell);
     const std::int64_t level_first = ctx.engine->report().step;
-    if (!ctx.equilibrate(s.stage.name, sigma, level_first + p_.max_steps)) {
+    if (!ctx.equilibrate(s.stage.name, sigma, level_first + p_.max_steps, p_.method)) {
       failed = ratio;
       ok = false;
       if (ctx.options.progress)

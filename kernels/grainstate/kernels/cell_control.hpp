@@ -4,6 +4,7 @@
 #include <array>
 
 #include "grainstate/kernels/engine.hpp"
+#include "grainstate/kernels/fire.hpp"
 
 namespace gs {
 
@@ -20,5 +21,16 @@ struct CellMotion {
 // Then L_new = L (1 + rate dt).
 CellMotion advance_cell(const CellControl& control, const CellMotion& now, const std::array<double, 6>& stress,
                         double affine_modulus, double dt);
+
+// FIRE (fire.hpp) on the cell: per stress-controlled axis the coordinate Q_a = ell ln L_a (ell =
+// cell.length), its velocity u_a = ell rate_a and force G_a = (virial_aa - target_a V) / ell, with
+// virial the contact stress times V (compression > 0) and mass cell.mass. Strain-rate axes are not
+// degrees of freedom: they follow their rate as in advance_cell.
+FireSums fire_cell_sums(const CellControl& control, const CellMotion& now, const std::array<double, 6>& virial,
+                        const FireCell& cell);
+// The cell after `move`: u <- keep u + dt G / M, mixed, capped at max_strain_rate ell;
+// ln L <- ln L - back rate + dt u / ell.
+CellMotion fire_cell_move(const CellControl& control, const CellMotion& now, const std::array<double, 6>& virial,
+                          const FireCell& cell, const FireMove& move);
 
 }  // namespace gs

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "grainstate/kernels/contact_formulas.hpp"
+#include "grainstate/kernels/fire_params.hpp"
 #include "grainstate/kernels/state.hpp"  // State, Snapshot, StepReport, EngineCheckpoint
 
 namespace gs {
@@ -28,6 +29,15 @@ struct CellControl {
   double mass = 1.0;             // kg
   double max_strain_rate = 1e3;  // 1/s
   double damping = 1.0;          // fraction of critical, on the affine estimate of the cell stiffness
+};
+
+// How the engine steps: Damped, velocity Verlet with the contact dashpots and the damped cell of
+// CellControl (physical dynamics); Fire, the FIRE minimiser of the enthalpy (frictionless engines).
+struct Relaxation {
+  enum class Method { Damped, Fire };
+  Method method = Method::Damped;
+  FireParams fire;
+  FireCell cell;
 };
 
 // Which compiled contact model runs. Auto: frictional when material.friction > 0.
@@ -50,8 +60,14 @@ class Engine {
   virtual const StepReport& advance(std::int64_t n) = 0;
   virtual const StepReport& report() const = 0;
   virtual void set_cell_control(const CellControl& c) = 0;
+  // The stable step dt0: Damped steps by it, Fire bounds its own step by dt_min dt0 .. dt_max dt0.
   virtual void set_time_step(double dt) = 0;
   virtual void set_material(const MaterialParams& m) = 0;
+  // Switching the method starts it afresh (FIRE: dt = dt_start dt0, alpha = alpha_start, velocities zeroed);
+  // the same method with new parameters keeps its state (a resumed stage continues where it stood).
+  // Fire on a frictional engine is refused (std::invalid_argument).
+  virtual void set_relaxation(const Relaxation& r) = 0;
+  virtual const FireState& fire_state() const = 0;  // inactive: damped dynamics
   virtual void rebuild_neighbors() = 0;  // force a Verlet-list rebuild now (history is carried over)
   virtual State state() const = 0;
   virtual EngineCheckpoint checkpoint() const = 0;

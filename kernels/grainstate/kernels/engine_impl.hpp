@@ -13,6 +13,7 @@
 #include "grainstate/kernels/contact_history.hpp"
 #include "grainstate/kernels/engine.hpp"
 #include "grainstate/kernels/engine_checkpoint.hpp"
+#include "grainstate/kernels/fire.hpp"
 #include "grainstate/kernels/integrator.hpp"
 #include "grainstate/kernels/law_factory.hpp"
 #include "grainstate/kernels/neighbor_list.hpp"
@@ -82,6 +83,13 @@ class EngineImpl final : public Engine {
     report_.rate = ck.state.cell.rate;
     report_.finite = true;
     contact_virial_ = ck.contact_virial;
+    if (ck.fire.active) {
+      if constexpr (kFrictional) throw std::invalid_argument("a FIRE checkpoint needs the frictionless engine");
+      fire_ = ck.fire;
+      relaxation_.method = Relaxation::Method::Fire;
+      law_ = current_law();
+      fire_beads_ = fire_sums_now();
+    }
   }
 
   EngineCheckpoint checkpoint() const override {
@@ -94,6 +102,7 @@ class EngineImpl final : public Engine {
     ck.contact_range = contact_range_;
     ck.report = report_;
     ck.contact_virial = contact_virial_;
+    ck.fire = fire_;
     return ck;
   }
 
@@ -102,10 +111,46 @@ class EngineImpl final : public Engine {
   int concurrency() const override { return Space().concurrency(); }
   const StepReport& report() const override { return report_; }
   void set_cell_control(const CellControl& c) override { config_.cell = c; }
-  void set_time_step(double dt) override { report_.dt = dt; }
+  void set_time_step(double dt) override {
+    if (!fire_.active) {
+      report_.dt = dt;
+      return;
+    }
+    fire_.base_dt = dt;
+    const double lo = relaxation_.fire.dt_min * dt, hi = relaxation_.fire.dt_max * dt;
+    report_.dt = report_.dt < lo ? lo : (report_.dt > hi ? hi : report_.dt);
+  }
+  const FireState& fire_state() const override { return fire_; }
+  void set_relaxation(const Relaxation& r) override {
+    const bool fire = r.method == Relaxation::Method::Fire;
+    if constexpr (kFrictional) {
+      if (fire) throw std::invalid_argument("FIRE relaxation needs the frictionless engine (no stage with friction)");
+    } else if (fire) {
+      relaxation_ = r;
+      if (!fire_.active) {
+        fire_ = fire_start(r.fire, report_.dt);
+        report_.dt = r.fire.dt_start * fire_.base_dt;
+        law_ = current_law();
+      }
+      fire_beads_ = fire_sums_now();
+      return;
+    }
+    if (fire_.active) {
+      report_.dt = fire_.base_dt;
+      fire_ = FireState{};
+      law_ = current_law();
+    }
+    relaxation_ = r;
+  }
   void set_material(const MaterialParams& m) override {
     config_.material = m;
-    law_ = make_law<Law>(m);
+    law_ = current_law();
+  }
+  // FIRE minimises the enthalpy: its forces are the potential's gradient, without the contact dashpots.
+  Law current_law() const {
+    MaterialParams m = config_.material;
+    if (fire_.active) m.damping_ratio = 0.0;
+    return make_law<Law>(m);
   }
 
   void rebuild_neighbors() override { rebuild(); }
@@ -113,7 +158,8 @@ class EngineImpl final : public Engine {
   const StepReport& advance(std::int64_t n) override {
     // the snapshot diagnostics of the pair loop (energies, extremes, counts) on the last step only
     for (std::int64_t k = 0; k < n; ++k) {
-      step(k + 1 == n);
+      if (fire_.active) fire_step(k + 1 == n);
+      else step(k + 1 == n);
       if (!report_.finite) break;
     }
     return report_;
@@ -225,6 +271,88 @@ class EngineImpl final : public Engine {
     report_.time += dt;
   }
 
+  // One FIRE step (fire.hpp): the controller decides from the sums of the last evaluation, the cell and the
+  // beads move, the forces are evaluated and measured. Frictionless engines only (set_relaxation).
+  void fire_step(bool full) {
+    if constexpr (!kFrictional) {
+      const CellMotion now{to_array(cell_.L), to_array(cell_.rate)};
+      const FireParams& params = relaxation_.fire;
+      FireSums sums = fire_beads_;
+      sums += fire_cell_sums(config_.cell, now, contact_virial_, relaxation_.cell);
+      double dt = report_.dt;
+      const FireMove move = fire_decide(params, fire_, sums, dt);
+      report_.dt = dt;
+      const CellMotion next = fire_cell_move(config_.cell, now, contact_virial_, relaxation_.cell, move);
+      const Vec3 Lnew = to_vec3(next.length);
+      const Vec3 scale = {Lnew.x / cell_.L.x, Lnew.y / cell_.L.y, Lnew.z / cell_.L.z};
+      cell_.L = Lnew;
+      cell_.rate = to_vec3(next.rate);
+      const double max_d2 = fire_drift(scale, move);
+      if (!(max_d2 < kNonFiniteDisplacement)) {
+        report_.finite = false;
+        return;
+      }
+      if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
+      if (full) compute_forces<true>();
+      else compute_forces<false>();
+      fire_beads_ = fire_gather_measure();
+      report_.step += 1;
+      report_.time += dt;
+    }
+  }
+
+  double fire_drift(const Vec3& scale, const FireMove& m) {
+    double max_d2 = 0;
+    using Drift = Chunked<FireDrift<PRows, VRows, Scalars>, double, kParticleChunk>;
+    const int n = particles_.size();
+    const FireDrift<PRows, VRows, Scalars> drift{rows_of<4>(particles_.x), rows_of<4>(particles_.v),
+                                                 rows_of<3>(particles_.f), particles_.mass,
+                                                 rows_of<3>(neighbors_.reduced_at_build()), scale, cell_.L,
+                                                 m.back, m.keep, m.dt, m.mix_v, m.mix_f};
+    reduce_items<Space>("grainstate::fire::drift", Drift::work_items(n), Drift{drift, n}, max_d2, drift_partials_);
+    return max_d2 > 0.0 ? max_d2 : 0.0;
+  }
+
+  using Measure = FireMeasure<PRows, VRows, Scalars>;
+  Measure fire_measure() const { return {rows_of<4>(particles_.v), rows_of<3>(particles_.f), particles_.mass}; }
+
+  static FireSums bead_sums(const FireStats& stats) {
+    FireSums s;
+    s.power = stats.sum[kFirePower];
+    s.force2 = stats.sum[kFireForce2];
+    s.velocity2 = stats.sum[kFireVelocity2];
+    s.velocity_force = stats.sum[kFireVelocityForce];
+    s.accel2 = stats.sum[kFireAccel2];
+    return s;
+  }
+
+  // The beads' FIRE sums at the forces the engine holds (no gather: f is current after every step).
+  FireSums fire_sums_now() {
+    FireStats stats;
+    const int n = particles_.size();
+    using Pass = Chunked<Measure, FireStats, kParticleChunk>;
+    reduce_items<Space>("grainstate::fire::measure", Pass::work_items(n), Pass{fire_measure(), n}, stats,
+                        fire_partials_);
+    return bead_sums(stats);
+  }
+
+  // The gather of the slots' forces fused with FireMeasure; records the report's kick quantities.
+  FireSums fire_gather_measure() {
+    FireStats stats;
+    const int n = particles_.size();
+    const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
+    using Gather = GatherForces<VRows, Scalars, IntView, OutputRows, kFrictional>;
+    using Pass = Chunked<Fused<Gather, Measure, FireStats>, FireStats, kParticleChunk>;
+    reduce_items<Space>("grainstate::fire::gather_measure", Pass::work_items(n),
+                        Pass{{Gather{f, torque, particles_.radius, neighbors_.offsets, neighbors_.in_offsets,
+                                     neighbors_.in_slots, rows_of(output_)},
+                              fire_measure()},
+                             n},
+                        stats, fire_partials_);
+    record_kick(stats);
+    return bead_sums(stats);
+  }
+
   // First half kick, drift and affine remap by `scale`; returns the largest squared displacement since the
   // last list build (>= 0).
   double kick_drift(const Vec3& scale, double dt) {
@@ -319,7 +447,8 @@ class EngineImpl final : public Engine {
     record_kick(stats);
   }
 
-  void record_kick(const KickStats& stats) {
+  template <class Stats>
+  void record_kick(const Stats& stats) {
     const double V = cell_.volume();
     double ke = 0;
     for (int k = 0; k < 6; ++k) report_.stress[k] = (contact_virial_[k] + stats.sum[k]) / V;
@@ -409,6 +538,10 @@ class EngineImpl final : public Engine {
   PartialValues<double> drift_partials_;
   PartialValues<PairStats> pair_partials_;
   PartialValues<KickStats> kick_partials_;
+  PartialValues<FireStats> fire_partials_;
+  Relaxation relaxation_;
+  FireState fire_;       // active: the engine steps by FIRE
+  FireSums fire_beads_;  // the beads' FIRE sums at the current forces
   Cell cell_{};
   double contact_range_ = 0;
   std::array<double, 6> contact_virial_{};

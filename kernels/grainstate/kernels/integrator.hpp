@@ -98,6 +98,66 @@ struct Kick {
   }
 };
 
+// FIRE (fire.hpp): the bead part of one FireMove, then the affine remap by `scale`; reduces the largest
+// displacement since the last list build like KickDrift. Frictionless engines only (no rotations).
+template <class Padded, class Vectors, class Scalars>
+struct FireDrift {
+  Padded x, v;
+  typename Vectors::const_type f;
+  Scalars mass;
+  typename Vectors::const_type s_build;
+  Vec3 scale, L;
+  double back, keep, dt, mix_v, mix_f;  // FireMove
+
+  KOKKOS_INLINE_FUNCTION void operator()(int i, double& max_d2) const {
+    const Vec3 fi = load3(f, i);
+    Vec3 vi = load3(v, i);
+    Vec3 xi = load3(x, i) - back * vi;
+    vi = keep * vi + (dt / mass(i)) * fi;
+    vi = mix_v * vi + mix_f * fi;
+    store3(v, i, vi);
+    xi = hadamard(xi + dt * vi, scale);
+    store3(x, i, xi);
+    const Vec3 d = {xi.x - L.x * s_build(i, 0), xi.y - L.y * s_build(i, 1), xi.z - L.z * s_build(i, 2)};
+    const double n2 = norm2(d);
+    const double d2 = n2 <= kNonFiniteDisplacement ? n2 : kNonFiniteDisplacement;
+    if (d2 > max_d2) max_d2 = d2;
+  }
+};
+
+// After a FIRE step's force evaluation: the kick reductions of Kick (kinetic stress, loaded kinetic energy,
+// largest force, finiteness) without changing a velocity, and the bead part of FireSums (fire.hpp).
+enum FireSum { kFirePower = kKickSums, kFireForce2, kFireVelocity2, kFireVelocityForce, kFireAccel2, kFireSums };
+using FireStats = SumMax<kFireSums, kKickMaxes>;
+
+template <class Padded, class Vectors, class Scalars>
+struct FireMeasure {
+  Padded v;
+  typename Vectors::const_type f;
+  Scalars mass;
+
+  KOKKOS_INLINE_FUNCTION void operator()(int i, FireStats& acc) const {
+    const double m = mass(i);
+    const Vec3 fi = load3(f, i);
+    const Vec3 vi = load3(v, i);
+    acc.sum[kKxx] += m * vi.x * vi.x;
+    acc.sum[kKyy] += m * vi.y * vi.y;
+    acc.sum[kKzz] += m * vi.z * vi.z;
+    acc.sum[kKyz] += m * vi.y * vi.z;
+    acc.sum[kKxz] += m * vi.x * vi.z;
+    acc.sum[kKxy] += m * vi.x * vi.y;
+    const double f2 = norm2(fi), v2 = norm2(vi), fv = dot(fi, vi);
+    if (f2 > 0.0) acc.sum[kLoadedKinetic] += 0.5 * m * v2;
+    if (f2 > acc.max[kForce2]) acc.max[kForce2] = f2;
+    if (!(kmath::isfinite(f2) && kmath::isfinite(v2))) acc.max[kNonFinite] = 1.0;
+    acc.sum[kFirePower] += fv;
+    acc.sum[kFireForce2] += f2;
+    acc.sum[kFireVelocity2] += v2;
+    acc.sum[kFireVelocityForce] += fv / m;
+    acc.sum[kFireAccel2] += f2 / (m * m);
+  }
+};
+
 // Zeroes a particle's force and (Frictional) torque rows once the first half kick has used them: with ParticleSums
 // (force_sinks.hpp) the pair loop adds into them.
 template <class Vectors, bool Frictional>

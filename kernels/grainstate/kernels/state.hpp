@@ -88,6 +88,17 @@ struct StepReport {
   double pressure() const { return (stress[0] + stress[1] + stress[2]) / 3.0; }
 };
 
+// Where a FIRE relaxation stands (engine.hpp, FireParams): what a checkpoint keeps of it. The current step
+// is StepReport::dt.
+struct FireState {
+  bool active = false;        // the engine relaxes by FIRE (otherwise damped dynamics)
+  double base_dt = 0;         // s, the stable step dt0 the bounds refer to
+  double alpha = 0;           // the mixing
+  std::int64_t positive = 0;  // steps since the last reset (F.v > 0 on each)
+  std::int64_t steps = 0;     // steps since FIRE started
+  std::int64_t resets = 0;    // resets since FIRE started
+};
+
 // The engine's complete device state: restoring it continues a run bit for bit (same backend and thread
 // count). Positions are as on the device (not wrapped); the Verlet list, its reference positions and the
 // tangential history are kept slot by slot.
@@ -97,6 +108,7 @@ struct EngineCheckpoint {
   double contact_range = 0;          // m, twice the largest radius
   StepReport report;                 // as after the last step (length, rate and finite follow from state)
   std::array<double, 6> contact_virial{};  // the contact part of report.stress, times the volume
+  FireState fire;                    // inactive: damped dynamics
   struct Neighbors {
     std::vector<int> offsets, neighbors;  // CSR half list
     std::vector<Vec3d> reduced_at_build;  // s = x / L at the last build

@@ -1,0 +1,79 @@
+#pragma once
+// The FIRE 2.0 controller (engine.hpp, FireParams): host scalars only. Once per step it reads the sums of
+// the last force evaluation over every degree of freedom (beads and cell coordinates) and decides the
+// step: whether to reset (F.v <= 0: half a step back, velocities zeroed, mixing restarted, step shrunk),
+// the step size, and the mixing v <- (1 - alpha) v' + alpha |v'| F / |F| of the Euler velocity
+// v' = keep v + dt F / m.
+#include <cmath>
+
+#include "grainstate/kernels/engine.hpp"
+
+namespace gs {
+
+// Sums over the degrees of freedom at the current positions, before the step: the power F.v and what
+// |v'|^2 = keep |v|^2 + 2 dt keep v.F/m + dt^2 |F/m|^2 needs for any step size dt and keep in {0, 1}.
+struct FireSums {
+  double power = 0;         // sum F.v
+  double force2 = 0;        // sum |F|^2
+  double velocity2 = 0;     // sum |v|^2
+  double velocity_force = 0;  // sum v.F / m
+  double accel2 = 0;        // sum |F / m|^2
+  FireSums& operator+=(const FireSums& o) {
+    power += o.power, force2 += o.force2, velocity2 += o.velocity2;
+    velocity_force += o.velocity_force, accel2 += o.accel2;
+    return *this;
+  }
+};
+
+// One FIRE step as every degree of freedom applies it:
+//   x <- x - back v;  v <- keep v + dt F / m;  v <- mix_v v + mix_f F;  x <- x + dt v.
+struct FireMove {
+  bool reset = false;
+  double back = 0;   // 0.5 dt at a reset, else 0
+  double keep = 1;   // 0 at a reset, else 1
+  double dt = 0;
+  double mix_v = 1;  // 1 - alpha
+  double mix_f = 0;  // alpha |v'| / |F| (0 when F = 0)
+};
+
+// The state a FIRE relaxation starts from under `params` and the stable step dt0.
+inline FireState fire_start(const FireParams& params, double dt0) {
+  FireState s;
+  s.active = true;
+  s.base_dt = dt0;
+  s.alpha = params.alpha_start;
+  return s;
+}
+
+// Decides the step from the sums (FIRE 2.0, Guenole et al. 2020, algorithm 2 with the initial delay) and
+// advances the controller's state; `dt` is the step now in force (StepReport::dt), updated.
+inline FireMove fire_decide(const FireParams& p, FireState& s, const FireSums& sums, double& dt) {
+  FireMove m;
+  const double lo = p.dt_min * s.base_dt, hi = p.dt_max * s.base_dt;
+  if (sums.power > 0) {
+    ++s.positive;
+    if (s.positive > p.n_delay) {
+      dt = dt * p.f_inc < hi ? dt * p.f_inc : hi;
+      s.alpha *= p.f_alpha;
+    }
+  } else {
+    s.positive = 0;
+    ++s.resets;
+    if (s.steps >= p.n_delay) {  // no shrinking during the initial delay
+      dt = dt * p.f_dec > lo ? dt * p.f_dec : lo;
+      s.alpha = p.alpha_start;
+    }
+    m.reset = true;
+    m.back = 0.5 * dt;
+    m.keep = 0;
+  }
+  dt = dt < lo ? lo : (dt > hi ? hi : dt);
+  ++s.steps;
+  m.dt = dt;
+  const double v2 = m.keep * (sums.velocity2 + 2.0 * dt * sums.velocity_force) + dt * dt * sums.accel2;
+  m.mix_v = 1.0 - s.alpha;
+  m.mix_f = sums.force2 > 0 && v2 > 0 ? s.alpha * std::sqrt(v2 / sums.force2) : 0.0;
+  return m;
+}
+
+}  // namespace gs

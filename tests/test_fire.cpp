@@ -1,0 +1,317 @@
+// FIRE relaxation: the controller's rules, the minimum it finds (a compressed crystal's Hertz spacing), the
+// enthalpy it lowers, stress targets per axis, backend and restart identity, blow-up detection, and the
+// statistics of a small relaxed packing.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+
+#include "grainstate/io.hpp"
+#include "grainstate/kernels/fire.hpp"
+#include "grainstate/run.hpp"
+#include "grainstate/scene.hpp"
+#include "testing_samples.hpp"
+
+namespace {
+
+using namespace gs;
+using gs::testing::kDensity;
+using gs::testing::kDiameter;
+using gs::testing::kPoisson;
+using gs::testing::kYoung;
+
+// ---- the controller ----
+
+FireSums uphill_free(double power) {
+  FireSums s;
+  s.power = power;
+  s.force2 = 4.0;
+  s.velocity2 = 1.0;
+  s.velocity_force = 0.5;
+  s.accel2 = 2.0;
+  return s;
+}
+
+TEST(FireController, StepGrowsOnlyAfterTheDelayAndStopsAtDtMax) {
+  FireParams p;
+  FireState s = fire_start(p, 1.0);
+  double dt = 1.0;
+  for (int k = 0; k < p.n_delay; ++k) {
+    const FireMove m = fire_decide(p, s, uphill_free(1.0), dt);
+    EXPECT_FALSE(m.reset);
+    EXPECT_EQ(dt, 1.0);
+    EXPECT_EQ(s.alpha, p.alpha_start);
+  }
+  fire_decide(p, s, uphill_free(1.0), dt);
+  EXPECT_DOUBLE_EQ(dt, p.f_inc);
+  EXPECT_DOUBLE_EQ(s.alpha, p.alpha_start * p.f_alpha);
+  for (int k = 0; k < 1000; ++k) fire_decide(p, s, uphill_free(1.0), dt);
+  EXPECT_EQ(dt, p.dt_max);
+}
+
+TEST(FireController, ResetStepsBackZeroesVelocitiesAndShrinksAfterTheInitialDelay) {
+  FireParams p;
+  FireState s = fire_start(p, 1.0);
+  double dt = 1.0;
+  FireMove m = fire_decide(p, s, uphill_free(-1.0), dt);  // inside the initial delay: no shrinking
+  EXPECT_TRUE(m.reset);
+  EXPECT_EQ(m.keep, 0.0);
+  EXPECT_EQ(dt, 1.0);
+  EXPECT_DOUBLE_EQ(m.back, 0.5);
+  for (int k = 0; k < 200; ++k) fire_decide(p, s, uphill_free(1.0), dt);
+  const double before = dt;
+  m = fire_decide(p, s, uphill_free(0.0), dt);  // F.v = 0 counts as uphill
+  EXPECT_TRUE(m.reset);
+  EXPECT_DOUBLE_EQ(dt, before * p.f_dec);
+  EXPECT_DOUBLE_EQ(m.back, 0.5 * dt);
+  EXPECT_EQ(s.alpha, p.alpha_start);
+  EXPECT_EQ(s.positive, 0);
+  for (int k = 0; k < 100; ++k) fire_decide(p, s, uphill_free(-1.0), dt);
+  EXPECT_DOUBLE_EQ(dt, p.dt_min);
+}
+
+TEST(FireController, MixingUsesTheNormOfTheEulerVelocity) {
+  FireParams p;
+  FireState s = fire_start(p, 1.0);
+  double dt = 1.0;
+  const FireSums sums = uphill_free(1.0);
+  const FireMove m = fire_decide(p, s, sums, dt);
+  // |v'|^2 = |v|^2 + 2 dt v.F/m + dt^2 |F/m|^2 = 1 + 1 + 2
+  EXPECT_DOUBLE_EQ(m.mix_v, 1 - p.alpha_start);
+  EXPECT_DOUBLE_EQ(m.mix_f, p.alpha_start * std::sqrt(4.0 / 4.0));
+}
+
+// ---- the engine ----
+
+MaterialParams material() {
+  MaterialParams m;
+  m.young_modulus = kYoung;
+  m.poisson_ratio = kPoisson;
+  m.damping_ratio = 0.3;  // FIRE runs without the dashpots
+  return m;
+}
+
+double bead_mass() { return kDensity * M_PI * kDiameter * kDiameter * kDiameter / 6.0; }
+
+// FCC of `cells`^3 unit cells whose every nearest pair overlaps by h: the stress is 2 sqrt(2) F_N(h) / l^2,
+// l = a - h the nearest-neighbour distance.
+double fcc_pressure(double h) {
+  const double e_star = contact::effective_young(material());
+  const double F = contact::hertz_force(e_star, std::sqrt(0.25 * kDiameter * h), h);
+  const double l = kDiameter - h;
+  return 2.0 * std::sqrt(2.0) * F / (l * l);
+}
+
+double stable_step(double h) {
+  const double e_star = contact::effective_young(material());
+  const double k = contact::hertz_stiffness(e_star, std::sqrt(0.25 * kDiameter * h));
+  return 0.2 / std::sqrt(k / (0.5 * bead_mass()));
+}
+
+EngineConfig config_for(const std::string& backend, const std::array<double, 3>& sigma, double dt) {
+  EngineConfig c;
+  c.backend = backend;
+  c.material = material();
+  c.model = ContactModel::Frictionless;
+  c.skin = 0.1 * kDiameter;
+  c.time_step = dt;
+  for (int a = 0; a < 3; ++a) c.cell.axis[a] = {AxisControl::Mode::Stress, sigma[a]};
+  c.cell.max_strain_rate = 1e3;
+  return c;
+}
+
+Relaxation fire_for(int n) {
+  Relaxation r;
+  r.method = Relaxation::Method::Fire;
+  r.fire.f_alpha = 0.9;
+  r.cell.length = n * kDiameter;
+  r.cell.mass = bead_mass() / n;
+  return r;
+}
+
+// The enthalpy U + P V under the isotropic target P.
+double enthalpy(const StepReport& r, double P) { return r.elastic_energy + P * r.volume(); }
+
+// Steps by `chunk` until the largest net force is below tol a^2 P and every stress within tol P.
+bool relax(Engine& e, const std::array<double, 3>& sigma, double tol, int max_chunks, int chunk = 100) {
+  const double P = (sigma[0] + sigma[1] + sigma[2]) / 3.0;
+  for (int k = 0; k < max_chunks; ++k) {
+    const StepReport& r = e.advance(chunk);
+    if (!r.finite) return false;
+    bool ok = r.max_force <= tol * kDiameter * kDiameter * P;
+    for (int a = 0; a < 3; ++a) ok = ok && std::fabs(r.stress[a] - sigma[a]) <= tol * P;
+    if (ok) return true;
+  }
+  return false;
+}
+
+State perturbed_fcc(int cells, double h0, std::uint64_t seed) {
+  Snapshot s = gs::testing::lattice_snapshot(gs::testing::Lattice::FaceCentredCubic, cells, kDiameter - h0, kDiameter,
+                                             kDensity, kYoung, kPoisson);
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1e-4 * kDiameter, 1e-4 * kDiameter);
+  for (auto& x : s.state.particles.position)
+    for (double& c : x) c += u(rng);
+  return s.state;
+}
+
+GS_BACKEND_SUITE(FireEngine);
+
+TEST_P(FireEngine, CompressedCrystalReachesTheHertzSpacing) {
+  const int cells = 2;
+  const double h_eq = 3e-3 * kDiameter;
+  const double P = fcc_pressure(h_eq);
+  const State start = perturbed_fcc(cells, 2.0 * h_eq, 7);  // overloaded: the cell expands
+  const std::array<double, 3> sigma{P, P, P};
+  auto e = make_engine(start, config_for(GetParam(), sigma, stable_step(h_eq)));
+  const int n = static_cast<int>(start.particles.size());
+  e->set_relaxation(fire_for(n));
+  ASSERT_TRUE(relax(*e, sigma, 1e-10, 2000));
+  const double l_eq = kDiameter - h_eq;
+  for (int a = 0; a < 3; ++a)
+    EXPECT_NEAR(e->report().length[a] / (cells * std::sqrt(2.0)), l_eq, 1e-8 * l_eq) << "axis " << a;
+  EXPECT_GT(e->fire_state().steps, 0);
+}
+
+TEST_P(FireEngine, EnthalpyFallsOnEveryStepThatEndsDownhill) {
+  const std::array<double, 3> sigma{1e5, 1e5, 1e5};
+  const State start = gs::testing::squeezed_gas(60, 5);
+  auto e = make_engine(start, config_for(GetParam(), sigma, 2e-8));
+  e->set_relaxation(fire_for(60));
+  std::vector<double> h;
+  std::vector<std::int64_t> resets;
+  for (int k = 0; k < 4000; ++k) {
+    h.push_back(enthalpy(e->advance(1), sigma[0]));
+    resets.push_back(e->fire_state().resets);
+  }
+  // step k + 1 decides on the power step k ended with: no reset there means step k went downhill
+  int downhill = 0;
+  for (std::size_t k = 1; k + 1 < h.size(); ++k) {
+    if (resets[k + 1] != resets[k]) continue;
+    EXPECT_LE(h[k], h[k - 1] + 1e-12 * std::fabs(h[k - 1])) << "step " << k;
+    ++downhill;
+  }
+  EXPECT_GT(downhill, 2000);
+  EXPECT_GT(resets.back(), 0);
+}
+
+TEST_P(FireEngine, TriaxialLevelReachesItsThreeTargetStresses) {
+  const double P = 1e5, x = 0.1;
+  const std::array<double, 3> sigma{P * (1 - x / 2), P * (1 - x / 2), P * (1 + x)};
+  auto e = make_engine(gs::testing::squeezed_gas(80, 9), config_for(GetParam(), sigma, 2e-8));
+  e->set_relaxation(fire_for(80));
+  ASSERT_TRUE(relax(*e, sigma, 1e-6, 3000));
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(e->report().stress[a], sigma[a], 1e-6 * P);
+}
+
+TEST_P(FireEngine, GivesTheSerialBits) {
+  const std::array<double, 3> sigma{1e5, 1e5, 1e5};
+  auto run = [&](const std::string& backend) {
+    auto e = make_engine(gs::testing::squeezed_gas(120, 11), config_for(backend, sigma, 2e-8));
+    e->set_relaxation(fire_for(120));
+    e->advance(700);
+    return e->state();
+  };
+  const State a = run(GetParam()), b = run("serial");
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  EXPECT_EQ(a.cell.length, b.cell.length);
+  for (std::size_t i = 0; i < a.particles.size(); ++i) {
+    EXPECT_EQ(a.particles.position[i], b.particles.position[i]) << i;
+    EXPECT_EQ(a.particles.velocity[i], b.particles.velocity[i]) << i;
+  }
+}
+
+TEST_P(FireEngine, RestartFromACheckpointFileContinuesBitForBit) {
+  const std::array<double, 3> sigma{1e5, 1e5, 1e5};
+  const EngineConfig c = config_for(GetParam(), sigma, 2e-8);
+  auto e = make_engine(gs::testing::squeezed_gas(100, 13), c);
+  e->set_relaxation(fire_for(100));
+  e->advance(450);
+  const auto path = gs::testing::scratch_path("fire_checkpoint.h5");
+  write_checkpoint(path.string(), e->checkpoint(), e->snapshot(), {"", "{}", "fire"}, RunPosition{});
+  RunPosition pos;
+  auto resumed = make_engine(read_checkpoint(path.string(), &pos), c);
+  std::filesystem::remove(path);
+  ASSERT_TRUE(resumed->fire_state().active);
+  resumed->set_relaxation(fire_for(100));  // what a resumed stage does: the same method keeps its state
+  e->advance(550);
+  resumed->advance(550);
+  EXPECT_EQ(e->fire_state().alpha, resumed->fire_state().alpha);
+  EXPECT_EQ(e->fire_state().resets, resumed->fire_state().resets);
+  EXPECT_EQ(e->report().dt, resumed->report().dt);
+  const State a = e->state(), b = resumed->state();
+  EXPECT_EQ(a.cell.length, b.cell.length);
+  for (std::size_t i = 0; i < a.particles.size(); ++i) EXPECT_EQ(a.particles.position[i], b.particles.position[i]) << i;
+}
+
+TEST_P(FireEngine, SwitchingBackToDampedRestoresTheStableStep) {
+  const std::array<double, 3> sigma{1e5, 1e5, 1e5};
+  auto e = make_engine(gs::testing::squeezed_gas(60, 3), config_for(GetParam(), sigma, 2e-8));
+  e->set_relaxation(fire_for(60));
+  e->advance(300);
+  EXPECT_NE(e->report().dt, 2e-8);
+  e->set_relaxation(Relaxation{});
+  EXPECT_FALSE(e->fire_state().active);
+  EXPECT_EQ(e->report().dt, 2e-8);
+}
+
+TEST(FireEngineModel, FrictionalEngineRefusesFire) {
+  EngineConfig c = config_for("serial", {1e5, 1e5, 1e5}, 2e-8);
+  c.model = ContactModel::Frictional;
+  auto e = make_engine(gs::testing::squeezed_gas(40, 1), c);
+  EXPECT_THROW(e->set_relaxation(fire_for(40)), std::invalid_argument);
+}
+
+// ---- runs ----
+
+std::string fire_scene(int particles, const std::string& extra = "") {
+  return "name = \"F\"\n[sample]\nparticles = " + std::to_string(particles) +
+         "\nseed = 4\n[material]\nyoung_modulus = 70e9\npoisson_ratio = 0.3\ndamping_ratio = 0.98\n"
+         "[fire]\nf_alpha = 0.9\n" + extra +
+         "[[stages]]\ntype = \"compress\"\npressure = 1e4\nmax_steps = 3000000\nmethod = \"fire\"\n"
+         "[output]\nprogress_seconds = 0\n";
+}
+
+TEST(FireRun, SmallFrictionlessSampleHasRandomCloseStatistics) {
+  RunOptions opt;
+  opt.progress = false;
+  opt.backend = "serial";
+  const RunResult r = run_scene(parse_scene(fire_scene(300), "fire-300"), opt);
+  ASSERT_TRUE(r.equilibrium);
+  EXPECT_GE(r.measurements.solid_fraction, 0.62);
+  EXPECT_LE(r.measurements.solid_fraction, 0.65);
+  EXPECT_GE(r.measurements.backbone.z_star, 5.9);
+  EXPECT_LE(r.measurements.backbone.z_star, 6.3);
+}
+
+TEST(FireRun, BlowUpStopsTheStageWithADiagnosis) {
+  RunOptions opt;
+  opt.progress = false;
+  opt.backend = "serial";
+  // FIRE from the gas with every step 40 times the stable one
+  const Scene s = parse_scene(fire_scene(60, "handover = 0\ndt_min = 20\ndt_start = 20\ndt_max = 20\n") +
+                                  "[numerics]\ntime_step_factor = 2\n",
+                              "fire-blow-up");
+  EXPECT_THROW(run_scene(s, opt), RunError);
+}
+
+TEST(FireScene, MethodIsOneOfTwoWordsAndFireNeedsAFrictionlessScene) {
+  EXPECT_NO_THROW(parse_scene(fire_scene(60), "ok"));
+  try {
+    parse_scene("[[stages]]\ntype = \"compress\"\nmethod = \"newton\"\n", "bad-method");
+    FAIL() << "accepted method = newton";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("stages.0.method"), std::string::npos) << e.what();
+  }
+  RunOptions opt;
+  opt.progress = false;
+  try {
+    run_scene(parse_scene(fire_scene(60) + "", "fire-friction", {"material.friction=0.3"}), opt);
+    FAIL() << "FIRE ran with friction";
+  } catch (const SceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("stages.0.method"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
