@@ -60,6 +60,17 @@ enum KickSum { kKxx, kKyy, kKzz, kKyz, kKxz, kKxy, kLoadedKinetic, kRotational, 
 enum KickMax { kForce2, kNonFinite, kTorque2, kKickMaxes };
 using KickStats = SumMax<kKickSums, kKickMaxes>;
 
+// The kinetic stress times V, m v (x) v, into the first six sums of a kick reduction.
+template <class Stats>
+KOKKOS_INLINE_FUNCTION void add_kinetic_stress(Stats& acc, double m, const Vec3& vi) {
+  acc.sum[kKxx] += m * vi.x * vi.x;
+  acc.sum[kKyy] += m * vi.y * vi.y;
+  acc.sum[kKzz] += m * vi.z * vi.z;
+  acc.sum[kKyz] += m * vi.y * vi.z;
+  acc.sum[kKxz] += m * vi.x * vi.z;
+  acc.sum[kKxy] += m * vi.x * vi.y;
+}
+
 // Second half kick (and, Frictional, the angular one); reduces the kinetic stress (times V), the kinetic energy
 // of particles in contact, the largest net force and (Frictional) the rotational energy and largest torque.
 template <class Padded, class Vectors, class Scalars, bool Frictional>
@@ -84,12 +95,7 @@ struct Kick {
     const Vec3 fi = load3(f, i);
     const Vec3 vi = load3(v, i) + (0.5 * dt / m) * fi;
     store3(v, i, vi);
-    acc.sum[kKxx] += m * vi.x * vi.x;
-    acc.sum[kKyy] += m * vi.y * vi.y;
-    acc.sum[kKzz] += m * vi.z * vi.z;
-    acc.sum[kKyz] += m * vi.y * vi.z;
-    acc.sum[kKxz] += m * vi.x * vi.z;
-    acc.sum[kKxy] += m * vi.x * vi.y;
+    add_kinetic_stress(acc, m, vi);
     const double f2 = norm2(fi);
     // kinetic energy of particles that touch something (exactly zero force: no contact at all)
     if (f2 > 0.0) acc.sum[kLoadedKinetic] += 0.5 * m * norm2(vi);
@@ -140,12 +146,7 @@ struct FireMeasure {
     const double m = mass(i);
     const Vec3 fi = load3(f, i);
     const Vec3 vi = load3(v, i);
-    acc.sum[kKxx] += m * vi.x * vi.x;
-    acc.sum[kKyy] += m * vi.y * vi.y;
-    acc.sum[kKzz] += m * vi.z * vi.z;
-    acc.sum[kKyz] += m * vi.y * vi.z;
-    acc.sum[kKxz] += m * vi.x * vi.z;
-    acc.sum[kKxy] += m * vi.x * vi.y;
+    add_kinetic_stress(acc, m, vi);
     const double f2 = norm2(fi), v2 = norm2(vi), fv = dot(fi, vi);
     if (f2 > 0.0) acc.sum[kLoadedKinetic] += 0.5 * m * v2;
     if (f2 > acc.max[kForce2]) acc.max[kForce2] = f2;
