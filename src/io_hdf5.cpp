@@ -216,18 +216,7 @@ class Reader {
   // A dataset's checksum attribute must match its values; version 3 files have one on every dataset (older
   // ones none).
   void verify_checksum(hid_t ds, const std::string& name, std::uint64_t sum) const {
-    if (H5Aexists(ds, kChecksum) <= 0) {
-      if (file_version() >= kFirstChecksumVersion) fail("dataset '" + name + "' has no checksum (corrupt?)");
-      return;
-    }
-    Handle attr{H5Aopen(ds, kChecksum, H5P_DEFAULT), H5Aclose};
-    std::uint64_t stored = 0;
-    if (attr < 0 || H5Aread(attr, H5T_NATIVE_UINT64, &stored) < 0)
-      fail("cannot read the checksum of dataset '" + name + "' (corrupt?)");
-    if (stored != sum)
-      fail(fmt::format("dataset '{}' does not match its checksum (stored {:016x}, its values give {:016x}): the "
-                       "file is corrupt",
-                       name, stored, sum));
+    verify_sum(ds, kChecksum, sum, "dataset '" + name + "'");
   }
 
   int file_version() const {
@@ -276,17 +265,24 @@ class Reader {
   void verify_attributes(const std::string& where) const {
     Handle obj{H5Oopen(file_, where.c_str(), H5P_DEFAULT), H5Oclose};
     if (obj < 0) fail("missing group '" + where + "'");
-    if (H5Aexists(obj, kAttributesChecksum) <= 0) {
-      if (file_version() >= kFirstChecksumVersion) fail("the attributes of '" + where + "' have no checksum (corrupt?)");
+    verify_sum(obj, kAttributesChecksum, attributes_checksum(obj), "the attributes of '" + where + "'");
+  }
+
+  // The checksum stored in `attribute` of `obj` must be `sum`; `what` names what it covers.
+  void verify_sum(hid_t obj, const char* attribute, std::uint64_t sum, const std::string& what) const {
+    if (H5Aexists(obj, attribute) <= 0) {
+      if (file_version() >= kFirstChecksumVersion) fail(what + ": no checksum (corrupt?)");
       return;
     }
-    Handle attr{H5Aopen(obj, kAttributesChecksum, H5P_DEFAULT), H5Aclose};
+    Handle attr{H5Aopen(obj, attribute, H5P_DEFAULT), H5Aclose};
     std::uint64_t stored = 0;
     if (attr < 0 || H5Aread(attr, H5T_NATIVE_UINT64, &stored) < 0)
-      fail("cannot read the attributes' checksum of '" + where + "' (corrupt?)");
-    if (stored != attributes_checksum(obj))
-      fail(fmt::format("the attributes of '{}' do not match their checksum: the file is corrupt", where));
+      fail("cannot read the checksum of " + what + " (corrupt?)");
+    if (stored != sum)
+      fail(fmt::format("{}: checksum mismatch (stored {:016x}, computed {:016x}), the file is corrupt", what, stored,
+                       sum));
   }
+
 
   // An attribute of the file (where empty) or of the group `where`.
   template <class T>

@@ -249,7 +249,7 @@ TEST(CheckpointFile, FilesWithoutChecksumsReadAsVersionTwoOnly) {
     H5Fclose(f);
   }
   const std::string missing = error_of([&] { gs::read_checkpoint(path, nullptr); });
-  EXPECT_NE(missing.find("has no checksum"), std::string::npos) << missing;
+  EXPECT_NE(missing.find("no checksum"), std::string::npos) << missing;
   set_version(path, 2);
   EXPECT_EQ(error_of([&] { gs::read_checkpoint(path, nullptr); }), "");
   EXPECT_EQ(error_of([&] { gs::read_state(path); }), "");
