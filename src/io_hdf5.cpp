@@ -130,6 +130,8 @@ std::uint64_t attributes_checksum(hid_t obj) {
 
 // The objects that carry attributes: the file, and a checkpoint's engine and list groups.
 constexpr std::array<const char*, 3> kAttributeHolders = {"/", "checkpoint/engine", "checkpoint/neighbors"};
+// Groups with attributes that a file has only sometimes (a checkpoint written while FIRE relaxes).
+constexpr std::array<const char*, 1> kOptionalAttributeHolders = {"checkpoint/fire"};
 
 bool has_group(hid_t file, const char* path) {
   if (std::string(path) == "/") return true;
@@ -141,7 +143,9 @@ bool has_group(hid_t file, const char* path) {
 
 // Their attributes sealed with a checksum, once the file is written.
 void seal_attributes(hid_t file) {
-  for (const char* g : kAttributeHolders) {
+  std::vector<const char*> holders(kAttributeHolders.begin(), kAttributeHolders.end());
+  holders.insert(holders.end(), kOptionalAttributeHolders.begin(), kOptionalAttributeHolders.end());
+  for (const char* g : holders) {
     if (!has_group(file, g)) continue;
     Handle obj{H5Oopen(file, g, H5P_DEFAULT), H5Oclose};
     write_checksum(obj, kAttributesChecksum, attributes_checksum(obj), g);
@@ -485,6 +489,7 @@ void write_fire_group(hid_t parent, const FireState& s) {
 }
 
 void read_fire_group(const Reader& r, FireState& s) {
+  r.verify_attributes("checkpoint/fire");
   s.active = true;
   fire_fields(s, [&](const char* name, auto& v) { v = r.scalar_attr<std::decay_t<decltype(v)>>(name, "checkpoint/fire"); });
 }
