@@ -129,7 +129,7 @@ TEST(BlowUpGuard, NamesTheCauseAndTheKeyToChange) {
       << guard_message(crushed);
   auto hot = at_rest(kP);
   hot.kinetic_energy = 1.0;  // P V = 1e4 Pa x 1e-6 m^3 = 1e-2 J
-  EXPECT_NE(guard_message(hot).find("runaway kinetic energy (1 J > P V = 0.01 J)"), std::string::npos)
+  EXPECT_NE(guard_message(hot).find("runaway kinetic energy (1 J > 0.01 J = P V)"), std::string::npos)
       << guard_message(hot);
 }
 
