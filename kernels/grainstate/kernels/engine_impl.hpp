@@ -117,8 +117,7 @@ class EngineImpl final : public Engine {
       return;
     }
     fire_.base_dt = dt;
-    const double lo = relaxation_.fire.dt_min * dt, hi = relaxation_.fire.dt_max * dt;
-    report_.dt = report_.dt < lo ? lo : (report_.dt > hi ? hi : report_.dt);
+    report_.dt = fire_bounded(relaxation_.fire, fire_, report_.dt);
   }
   const FireState& fire_state() const override { return fire_; }
   void set_relaxation(const Relaxation& r) override {

@@ -45,29 +45,35 @@ inline FireState fire_start(const FireParams& params, double dt0) {
   return s;
 }
 
+// `dt` within FIRE's bounds dt_min dt0 .. dt_max dt0.
+inline double fire_bounded(const FireParams& p, const FireState& s, double dt) {
+  const double lo = p.dt_min * s.base_dt, hi = p.dt_max * s.base_dt;
+  return dt < lo ? lo : (dt > hi ? hi : dt);
+}
+
 // Decides the step from the sums (FIRE 2.0, Guenole et al. 2020, algorithm 2 with the initial delay) and
 // advances the controller's state; `dt` is the step now in force (StepReport::dt), updated.
 inline FireMove fire_decide(const FireParams& p, FireState& s, const FireSums& sums, double& dt) {
   FireMove m;
-  const double lo = p.dt_min * s.base_dt, hi = p.dt_max * s.base_dt;
   if (sums.power > 0) {
     ++s.positive;
     if (s.positive > p.n_delay) {
-      dt = dt * p.f_inc < hi ? dt * p.f_inc : hi;
+      dt *= p.f_inc;
       s.alpha *= p.f_alpha;
     }
   } else {
     s.positive = 0;
     ++s.resets;
     if (s.steps >= p.n_delay) {  // no shrinking during the initial delay
-      dt = dt * p.f_dec > lo ? dt * p.f_dec : lo;
+      dt *= p.f_dec;
       s.alpha = p.alpha_start;
     }
+    dt = fire_bounded(p, s, dt);
     m.reset = true;
     m.back = 0.5 * dt;
     m.keep = 0;
   }
-  dt = dt < lo ? lo : (dt > hi ? hi : dt);
+  dt = fire_bounded(p, s, dt);
   ++s.steps;
   m.dt = dt;
   const double v2 = m.keep * (sums.velocity2 + 2.0 * dt * sums.velocity_force) + dt * dt * sums.accel2;
