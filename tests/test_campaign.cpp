@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "campaign/cli.hpp"
+#include "campaign/ledger.hpp"
 #include "campaign/report.hpp"
 #include "testing_paths.hpp"
 #include "testing_samples.hpp"
@@ -193,6 +194,35 @@ TEST(Campaign, AFailedRunIsRecordedAndDoesNotStopTheOthers) {
   fs::remove_all(dir);
 }
 
+// A run of higher priority starts first among the ready ones, and the run it starts from inherits its
+// priority; equals start in plan order.
+TEST(Campaign, PriorityOrdersReadyRunsAndRaisesTheirSources) {
+  const fs::path dir = gs::testing::scratch_path("gs_campaign_priority");
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string text = "[[runs]]\nname = \"A\"\nscene = \"" + kScenes + "procedure_A.toml\"\n"
+                           "[runs.matrix]\n\"sample.seed\" = [1, 2, 3]\n"
+                           "[[runs]]\nname = \"T\"\nfrom = \"A_seed2\"\npriority = 1\nscene = \"" + kScenes + "sweep.toml\"\n";
+  const auto plan = gs::campaign::make_plan(gs::campaign::parse_campaign_text(text, "t.toml", kScenes), dir.string());
+  ASSERT_EQ(plan.runs.size(), 4u);
+  std::map<std::string, int> index, priority;
+  for (std::size_t k = 0; k < plan.runs.size(); ++k) {
+    index[plan.runs[k].name] = static_cast<int>(k);
+    priority[plan.runs[k].name] = plan.runs[k].priority;
+  }
+  EXPECT_EQ(priority, (std::map<std::string, int>{{"A_seed1", 0}, {"A_seed2", 1}, {"A_seed3", 0}, {"T_seed2", 1}}));
+  gs::campaign::Ledger ledger(plan, false);
+  const int first = ledger.next_ready();
+  EXPECT_EQ(first, index["A_seed2"]);
+  ledger.started(first, "local");
+  const int second = ledger.next_ready();
+  EXPECT_EQ(second, index["A_seed1"]);
+  ledger.started(second, "local");
+  ledger.finished(first, gs::campaign::Outcome{0, "", 1.0});
+  EXPECT_EQ(ledger.next_ready(), index["T_seed2"]);  // ahead of A_seed3, earlier in the plan
+  fs::remove_all(dir);
+}
+
 TEST(Campaign, MeanAndSampleStandardDeviation) {
   const auto s = gs::campaign::mean_sd({1, 2, 3, 4});
   EXPECT_EQ(s.n, 4);
@@ -271,6 +301,7 @@ TEST_F(BadCampaign, BadOverrideNamesTheRunAndKey) {
 TEST_F(BadCampaign, BadValueInASetOfOneRun) {
   expect_error(group("A") + group("B", "set = [\"stages.0.pressure=-1\"]\n"), "stages.0.pressure");
 }
+TEST_F(BadCampaign, PriorityMustBeAnInteger) { expect_error(group("A", "priority = \"high\"\n"), "priority"); }
 TEST_F(BadCampaign, MissingScene) {
   expect_error("[[runs]]\nname = \"A\"\nscene = \"nope.toml\"\n", "nope.toml");
 }

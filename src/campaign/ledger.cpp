@@ -46,17 +46,19 @@ int Ledger::mark_complete_runs() {
 }
 
 int Ledger::next_ready() {
+  int best = -1;
   for (std::size_t k = 0; k < records_.size(); ++k) {
     auto& r = records_[k];
     if (r.status != Status::Pending) continue;
     const int s = plan_.runs[k].source;
-    if (s < 0 || records_[s].status == Status::Done || records_[s].status == Status::Skipped) return static_cast<int>(k);
-    if (records_[s].status == Status::Failed) {  // sources come first in the plan: one pass settles chains
+    if (s < 0 || records_[s].status == Status::Done || records_[s].status == Status::Skipped) {
+      if (best < 0 || plan_.runs[k].priority > plan_.runs[best].priority) best = static_cast<int>(k);
+    } else if (records_[s].status == Status::Failed) {  // sources come first in the plan: one pass settles chains
       r.status = Status::Failed;
       r.message = fmt::format("not run: its source '{}' failed", plan_.runs[s].name);
     }
   }
-  return -1;
+  return best;
 }
 
 bool Ledger::finished() const {

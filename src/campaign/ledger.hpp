@@ -33,8 +33,8 @@ class Ledger {
 
   // Runs already complete become Skipped; returns how many.
   int mark_complete_runs();
-  // The next Pending run whose source is Done or Skipped (-1: none now); Pending runs whose source failed
-  // are marked Failed on the way.
+  // The ready Pending run (source Done or Skipped) of highest priority, the first in the plan among equals
+  // (-1: none now); Pending runs whose source failed are marked Failed on the way.
   int next_ready();
   bool finished() const;  // nothing Pending or Running
   bool any_failed() const;

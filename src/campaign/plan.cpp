@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <set>
 
@@ -108,6 +109,7 @@ void expand_group(const Plan& p, const GroupSpec& g, std::vector<PlannedRun>& ru
       r.overrides = g.set;
       r.overrides.insert(r.overrides.end(), m.overrides.begin(), m.overrides.end());
       r.source = s;
+      r.priority = g.priority;
       if (s >= 0) {
         r.coords = runs[s].coords;
         r.overrides.push_back("sample.from=" + quoted(runs[s].dir + "/state.h5"));
@@ -141,6 +143,9 @@ Plan make_plan(const CampaignSpec& spec, const std::string& out_dir) {
   for (const auto& r : p.runs)
     if (!names.insert(r.name).second)
       throw CampaignError(fmt::format("{}: two runs are named '{}' (rename a group)", spec.path, r.name));
+  // Dependents come after their sources: one backward pass gives each source its dependents' priority.
+  for (std::size_t k = p.runs.size(); k-- > 0;)
+    if (const int s = p.runs[k].source; s >= 0) p.runs[s].priority = std::max(p.runs[s].priority, p.runs[k].priority);
   return p;
 }
 

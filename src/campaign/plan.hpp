@@ -18,6 +18,7 @@ struct PlannedRun {
   std::vector<std::string> overrides;         // group `set`, matrix values, sample.from of a dependent run
   std::map<std::string, std::string> coords;  // matrix key -> value (TOML text), inherited from the source too
   int source = -1;                            // index of the run whose final state this one starts from
+  int priority = 0;                           // the group's, raised to the highest of the runs started from it
   std::string scene_text;                     // the resolved scene (Scene::source_text)
   std::string hash;                           // of scene_text and the source's hash (hex)
   std::string dir;                            // OUT/runs/NAME (absolute)

@@ -122,6 +122,10 @@ GroupSpec parse_group(const toml::table& t, std::size_t index, const std::string
     if (!n->is_boolean()) kg.fail("table", "must be true or false");
     g.table = n->as_boolean()->get();
   }
+  if (const toml::node* n = kg.take("priority")) {
+    if (!n->is_integer()) kg.fail("priority", "must be an integer (higher starts first; default 0)");
+    g.priority = static_cast<int>(n->as_integer()->get());
+  }
   kg.finish();
   return g;
 }

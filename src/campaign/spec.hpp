@@ -29,6 +29,7 @@ struct GroupSpec {
   std::string letter;            // "A".."D": the letter's values go beside this group's table row
   std::string plot;              // "" | "sweep" | "triaxial"
   std::optional<bool> table;     // in table.md (default: groups without `from`)
+  int priority = 0;              // ready runs of higher priority start first (their sources inherit it)
 };
 
 struct ReportSpec {
