@@ -132,6 +132,27 @@ TEST(Campaign, MpiRanksGiveTheSummariesOfSingleRunsAndRespectDependencies) {
   EXPECT_EQ(read_text(out / "table.md"), read_text(reference().local / "table.md"));
 }
 
+// The CLI built without MPI (GRAINSTATE_MPI=OFF, or no MPI found) runs a campaign on this machine with the
+// same summaries, and refuses to start under a launcher, where every rank would run the whole campaign.
+TEST(Campaign, BuildWithoutMpiRunsOnOneMachineAndRefusesALauncher) {
+  gs::testing::CliOptions without_mpi;
+  without_mpi.program = GRAINSTATE_CLI_WITHOUT_MPI;
+  const fs::path out = reference().root / "without_mpi";
+  const auto r = run_cli({"campaign", reference().file.string(), "--out", out.string(), "--jobs", "2", "--threads", "1",
+                          "--quiet"},
+                         without_mpi);
+  ASSERT_EQ(r.code, 0) << r.err;
+  expect_summaries_match_singles(out);
+  EXPECT_EQ(read_text(out / "table.md"), read_text(reference().local / "table.md"));
+
+  without_mpi.env = {"OMPI_COMM_WORLD_SIZE=2"};  // what mpirun sets for its ranks
+  const fs::path launched = reference().root / "without_mpi_launched";
+  const auto l = run_cli({"campaign", reference().file.string(), "--out", launched.string(), "--quiet"}, without_mpi);
+  EXPECT_EQ(l.code, 1) << l.err;
+  EXPECT_NE(l.err.find("built without MPI"), std::string::npos) << l.err;
+  EXPECT_FALSE(fs::exists(launched));
+}
+
 bool complete_json(const fs::path& p) {
   return fs::exists(p) && !json::parse(read_text(p), nullptr, false).is_discarded();
 }

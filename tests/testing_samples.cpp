@@ -154,7 +154,7 @@ std::filesystem::path fresh_scratch_dir(const std::string& name) {
 
 CliOutcome run_cli(const std::vector<std::string>& args, const CliOptions& options) {
   std::vector<std::string> argv_s = options.launcher;
-  argv_s.push_back(GRAINSTATE_CLI);
+  argv_s.push_back(options.program.empty() ? std::string(GRAINSTATE_CLI) : options.program);
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::vector<char*> argv;
   for (auto& a : argv_s) argv.push_back(a.data());

@@ -60,11 +60,13 @@ std::filesystem::path fresh_scratch_dir(const std::string& name);
 
 // The grainstate CLI as a child process (no shell): `args` after the program's name; `launcher` runs it
 // (e.g. {"mpirun", "-n", "3"}, looked up on the PATH); `env` entries NAME=VALUE are set for it; stdout is
-// discarded. A child still running after `limit` is killed.
+// discarded. A child still running after `limit` is killed. `program`: another build of the CLI (default:
+// GRAINSTATE_CLI).
 struct CliOptions {
   std::vector<std::string> launcher;
   std::vector<std::string> env;
   std::chrono::seconds limit{600};
+  std::string program;
 };
 struct CliOutcome {
   bool exited = false;     // ended by itself (not by a signal or the time limit)
