@@ -11,6 +11,7 @@
 #include "grainstate/kernels/fire.hpp"
 #include "grainstate/run.hpp"
 #include "grainstate/scene.hpp"
+#include "testing_paths.hpp"
 #include "testing_samples.hpp"
 
 namespace {
@@ -315,3 +316,73 @@ TEST(FireScene, MethodIsOneOfTwoWordsAndFireNeedsAFrictionlessScene) {
 }
 
 }  // namespace
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+namespace {
+
+std::string file_text(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+// `grainstate run --resume` through a FIRE stage: a run killed (SIGKILL) after a checkpoint taken while FIRE
+// was active, then resumed, writes the log and the final state of the run that was not interrupted.
+TEST(FireRun, KilledMidFireAndResumedIsTheUninterruptedRun) {
+  namespace fs = std::filesystem;
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_fire_resume");
+  // a jammed 300-bead state recompressed to 10 P by FIRE from the first step
+  auto args = [&](const fs::path& out, std::vector<std::string> extra) {
+    std::vector<std::string> a = {"run", std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml", "--out",
+                                  out.string(), "--backend", "serial", "--quiet"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    for (const char* s : {"--set", "stages.0.pressure=1e5", "stages.0.method=\"fire\"", "fire.handover=0",
+                          "output.checkpoint_interval=200", "output.log_interval=100"})
+      a.push_back(s);
+    a.push_back("sample.from=\"" + gs::testing::small_a_state_path() + "\"");
+    return a;
+  };
+  ASSERT_EQ(gs::testing::run_cli(args(dir / "whole", {})).code, 0);
+  const fs::path out = dir / "killed";
+  std::vector<std::string> argv_s = args(out, {});
+  argv_s.insert(argv_s.begin(), GRAINSTATE_CLI);
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (!freopen("/dev/null", "w", stdout) || !freopen("/dev/null", "w", stderr)) _exit(127);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!fs::exists(out / "checkpoint.h5") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_FALSE(WIFEXITED(status)) << "the run finished before it was killed";
+  RunPosition pos;
+  const EngineCheckpoint cp = read_checkpoint((out / "checkpoint.h5").string(), &pos);
+  ASSERT_TRUE(cp.fire.active) << "the checkpoint was not taken during FIRE";
+  const auto resumed = gs::testing::run_cli(args(out, {"--resume", (out / "checkpoint.h5").string()}));
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_EQ(file_text(out / "log.csv"), file_text(dir / "whole" / "log.csv"));
+  const State a = read_state((dir / "whole" / "state.h5").string()).state;
+  const State b = read_state((out / "state.h5").string()).state;
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  for (std::size_t i = 0; i < a.particles.size(); ++i)
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(a.particles.position[i][k], b.particles.position[i][k]) << "bead " << i;
+  fs::remove_all(dir);
+}
