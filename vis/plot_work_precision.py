@@ -4,8 +4,9 @@
     /usr/bin/python3 vis/plot_work_precision.py DIR/work_precision.csv [OUT.png]
 
 One panel per measured quantity (Phi, z*, B): the difference from the reference run of the same seed,
-averaged over seeds, against the mean wall time, one marker per run label; the dashed line is the
-seed-to-seed spread of the reference (differences below it are protocol noise, not numerical error).
+averaged over seeds, against the mean wall time, one marker per run label (circles: damped dynamics,
+squares: FIRE); the dashed line is the seed-to-seed spread of the reference (differences below it are
+protocol noise, not numerical error).
 """
 import csv
 import statistics
@@ -34,7 +35,8 @@ def main(path, out):
                 abs(float(r[key]) - float(ref[r["seed"]][key])) / (float(ref[r["seed"]][key]) if relative else 1.0)
                 for r in rs)
             wall = statistics.mean(float(r["wall_seconds"]) for r in rs)
-            ax.loglog([wall], [max(err, 1e-9)], "o")
+            fire = rs[0].get("method", "damped") == "fire"
+            ax.loglog([wall], [max(err, 1e-9)], "s" if fire else "o", color="C1" if fire else "C0")
             ax.annotate(lab, (wall, max(err, 1e-9)), textcoords="offset points", xytext=(4, 4), fontsize=8)
         vals = [float(r[key]) for r in ref.values()]
         if len(vals) > 1:
