@@ -377,6 +377,46 @@ TEST(HostileInput, LogAfterAKillAndResumeIsTheUninterruptedOne) {
   fs::remove_all(dir);
 }
 
+// triaxial.csv after SIGKILL and --resume: a level recorded after the checkpoint the run resumes from is not
+// written twice; the file is the uninterrupted run's.
+TEST(HostileInput, TriaxialCsvAfterAKillAndResumeIsTheUninterruptedOne) {
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_triaxial_resume");
+  const std::vector<std::string> run = {"run", std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/triaxial_A.toml",
+                                        "--backend", "serial", "--quiet", "--set",
+                                        "sample.from=\"" + gs::testing::small_a_state_path() + "\"",
+                                        "stages.0.max_steps=1", "stages.1.max_ratio=1.04", "stages.1.moduli=false",
+                                        "output.checkpoint_interval=1"};  // a checkpoint at every check
+  auto with_out = [&](const fs::path& out, std::vector<std::string> extra = {}) {
+    std::vector<std::string> a = {run[0], run[1], "--out", out.string()};
+    a.insert(a.end(), extra.begin(), extra.end());
+    a.insert(a.end(), run.begin() + 2, run.end());
+    return a;
+  };
+  ASSERT_EQ(cli(with_out(dir / "whole")).code, 0);
+  const std::string whole = read_text(dir / "whole" / "triaxial.csv");
+  ASSERT_EQ(std::count(whole.begin(), whole.end(), '\n'), 3) << whole;  // header, 1, 1.03
+  const fs::path out = dir / "killed";
+  const pid_t pid = spawn_cli(with_out(out));
+  // killed as soon as the first level is recorded: mostly before the next check writes a checkpoint, and in
+  // any case before the second level (~100 000 steps) is recorded
+  const auto t0 = std::chrono::steady_clock::now();
+  for (;;) {
+    const std::string csv = fs::exists(out / "triaxial.csv") ? read_text(out / "triaxial.csv") : "";
+    if (std::count(csv.begin(), csv.end(), '\n') >= 2 || std::chrono::steady_clock::now() - t0 > std::chrono::seconds(60))
+      break;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_FALSE(WIFEXITED(status)) << "the run finished before it was killed";
+  const auto resumed = cli(with_out(out, {"--resume", (out / "checkpoint.h5").string()}));
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_EQ(read_text(out / "triaxial.csv"), whole);
+  EXPECT_EQ(read_text(out / "log.csv"), read_text(dir / "whole" / "log.csv"));
+  fs::remove_all(dir);
+}
+
 // A run into the folder of another run is refused unless --overwrite, which removes that run's outputs (and
 // only those); --resume continues in its own folder.
 TEST(HostileInput, AReusedOutputFolderIsRefusedOrOverwritten) {

@@ -140,12 +140,13 @@ TEST(ResumePosition, RoundTripsThroughTheCheckpointsForm) {
   p.output.last_log = 12000;
   p.output.last_vtk = 10000;
   p.output.frames = {{"particles_00000.vtu", "particles_contacts_00000.vtp", 1.5e-3}};
-  p.triaxial = gs::run::TriaxialProgress{3, {1e-2, 1.1e-2, 0.9e-2}, nlohmann::json::array({{0.0, 1.0}, {1.0, 1.06}})};
+  p.triaxial = gs::run::TriaxialProgress{3, {1e-2, 1.1e-2, 0.9e-2}, nlohmann::json::array({{0.0, 1.0}, {1.0, 1.06}}), 12400};
   const gs::RunPosition rp = gs::run::to_run_position(p);
   EXPECT_EQ(rp.stage, 2);
   EXPECT_EQ(rp.stage_first_step, 12345);
   const auto j = nlohmann::json::parse(rp.progress);
-  for (const char* key : {"last_log", "last_vtk", "frames", "triaxial_level", "triaxial_l0", "triaxial_rows"})
+  for (const char* key : {"last_log", "last_vtk", "frames", "triaxial_level", "triaxial_l0", "triaxial_rows",
+                          "triaxial_level_first_step"})
     EXPECT_TRUE(j.contains(key)) << key;
   const auto q = gs::run::from_run_position(rp);
   EXPECT_EQ(q.stage, 2);
@@ -159,6 +160,7 @@ TEST(ResumePosition, RoundTripsThroughTheCheckpointsForm) {
   EXPECT_EQ(q.triaxial->level, 3);
   EXPECT_EQ(q.triaxial->l0, p.triaxial->l0);
   EXPECT_EQ(q.triaxial->rows, p.triaxial->rows);
+  EXPECT_EQ(q.triaxial->level_first_step, 12400);
 }
 
 TEST(ResumePosition, ReadsTheProgressOfExistingCheckpoints) {

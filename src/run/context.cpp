@@ -214,7 +214,9 @@ void RunContext::after_check(const std::string& stage, const StepReport& r, bool
     print_progress(stage, r);
     schedule_->progressed(r.step, Clock::now());
   }
-  if (schedule_->checkpoint_due(r.step)) write_checkpoint();
+  // Not at the check that ends an equilibration: the stage records that level or pressure after this, and a
+  // checkpoint taken here would resume into the same equilibration again.
+  if (!done && schedule_->checkpoint_due(r.step)) write_checkpoint();
 }
 
 Relaxation RunContext::relaxation(const std::string& method) const {

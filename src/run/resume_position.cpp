@@ -9,6 +9,7 @@ void to_json(nlohmann::json& j, const ResumePosition& p) {
     j["triaxial_level"] = p.triaxial->level;
     j["triaxial_l0"] = p.triaxial->l0;
     j["triaxial_rows"] = p.triaxial->rows;
+    j["triaxial_level_first_step"] = p.triaxial->level_first_step;
   }
 }
 
@@ -23,6 +24,7 @@ void from_json(const nlohmann::json& j, ResumePosition& p) {
     t.level = j.at("triaxial_level");
     t.l0 = j.at("triaxial_l0");
     t.rows = j.at("triaxial_rows");
+    t.level_first_step = j.value("triaxial_level_first_step", std::int64_t{-1});  // older checkpoints lack it
     p.triaxial = std::move(t);
   }
 }

@@ -25,6 +25,7 @@ struct TriaxialProgress {
   int level = 0;
   std::array<double, 3> l0{};
   nlohmann::json rows = nlohmann::json::array();
+  std::int64_t level_first_step = -1;  // step at which the current level began (-1: not begun)
 };
 
 struct ResumePosition {
@@ -35,7 +36,7 @@ struct ResumePosition {
 };
 
 // The JSON of run_progress, keys last_log, last_vtk, frames ([particles, contacts, time] each) and, for a
-// triaxial stage, triaxial_level, triaxial_l0, triaxial_rows. `stage` and `stage_first_step` are not in it.
+// triaxial stage, triaxial_level, triaxial_l0, triaxial_rows, triaxial_level_first_step. `stage` and `stage_first_step` are not in it.
 void to_json(nlohmann::json& j, const ResumePosition& p);
 void from_json(const nlohmann::json& j, ResumePosition& p);
 

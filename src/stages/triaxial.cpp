@@ -60,8 +60,14 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
   ctx.target = P;
   TriaxialProgress& tp = ctx.triaxial(s.resumed ? ctx.resume_position().triaxial.value_or(TriaxialProgress{})
                                                 : TriaxialProgress{0, ctx.engine->report().length, nlohmann::json::array()});
+  // triaxial.csv is written afresh from the levels the stage has recorded (a resumed stage's come from its
+  // checkpoint), so that a level the interrupted run recorded after that checkpoint is not written twice.
   std::unique_ptr<CsvLog> csv;
-  if (ctx.writes()) csv = std::make_unique<CsvLog>(ctx.options.out_dir + "/triaxial.csv", kTriaxialColumns, s.resumed);
+  if (ctx.writes()) {
+    csv = std::make_unique<CsvLog>(ctx.options.out_dir + "/triaxial.csv", kTriaxialColumns);
+    for (const auto& row : tp.rows) csv->row(row.get<std::vector<double>>());
+    csv->flush();
+  }
   double sustained = 0, failed = 0;
   for (const auto& row : tp.rows) sustained = row.at(1).get<double>();
   bool ok = true;
@@ -74,7 +80,8 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     if (ratio > p_.max_ratio * (1 + 1e-12)) break;
     ctx.config.cell = ctx.stress_control(sigma);
     ctx.engine->set_cell_control(ctx.config.cell);
-    const std::int64_t level_first = ctx.engine->report().step;
+    if (tp.level_first_step < 0) tp.level_first_step = ctx.engine->report().step;  // a resumed level keeps its own
+    const std::int64_t level_first = tp.level_first_step;
     if (!ctx.equilibrate(s.stage.name, sigma, level_first + p_.max_steps, p_.method)) {
       failed = ratio;
       ok = false;
@@ -96,6 +103,7 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
       csv->flush();
     }
     tp.rows.push_back(row);
+    tp.level_first_step = -1;
     sustained = ratio;
   }
   entry["largest_sustained_ratio"] = sustained;
