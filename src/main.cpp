@@ -335,6 +335,7 @@ int main(int argc, char** argv) {
     if (*backends) {
       for (const auto& b : gs::available_backends()) std::cout << b << "\n";
       std::cout << gs::build_features().summary() << "\n";  // the CPU and the host fast path's choices
+      std::cout << "campaigns across MPI ranks: " << (gs::campaign::built_with_mpi() ? "yes" : "no") << "\n";
       return 0;
     }
     if (*analyze) return analyze_command(analyze_args);
