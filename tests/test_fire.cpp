@@ -355,17 +355,7 @@ TEST(FireRun, KilledMidFireAndResumedIsTheUninterruptedRun) {
   };
   ASSERT_EQ(gs::testing::run_cli(args(dir / "whole", {})).code, 0);
   const fs::path out = dir / "killed";
-  std::vector<std::string> argv_s = args(out, {});
-  argv_s.insert(argv_s.begin(), GRAINSTATE_CLI);
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (!freopen("/dev/null", "w", stdout) || !freopen("/dev/null", "w", stderr)) _exit(127);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
+  const pid_t pid = gs::testing::spawn_cli(args(out, {}));
   const auto t0 = std::chrono::steady_clock::now();
   while (!fs::exists(out / "checkpoint.h5") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
     std::this_thread::sleep_for(std::chrono::milliseconds(1));

@@ -318,40 +318,28 @@ struct SceneFolder {
 };
 
 // The CLI started in the background (stdout and stderr discarded), on one thread.
-pid_t spawn_cli(const std::vector<std::string>& args) {
-  std::vector<std::string> argv_s = {GRAINSTATE_CLI};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    if (!freopen("/dev/null", "w", stdout) || !freopen("/dev/null", "w", stderr)) _exit(127);
-    setenv("OMP_NUM_THREADS", "1", 1);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  return pid;
+pid_t spawn_cli(const std::vector<std::string>& args) { return gs::testing::spawn_cli(args, {"OMP_NUM_THREADS=1"}); }
+
+// `run` = {"run", SCENE, options...} with --out OUT and `extra` after the scene.
+std::vector<std::string> with_out(const std::vector<std::string>& run, const fs::path& out,
+                                  const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> a = {run[0], run[1], "--out", out.string()};
+  a.insert(a.end(), extra.begin(), extra.end());
+  a.insert(a.end(), run.begin() + 2, run.end());
+  return a;
 }
 
-// log.csv after SIGKILL and --resume: row for row the log of a run that was not interrupted, every row whole.
 TEST(HostileInput, LogAfterAKillAndResumeIsTheUninterruptedOne) {
   const fs::path dir = gs::testing::fresh_scratch_dir("gs_kill_resume");
   const std::vector<std::string> run = {"run", std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml",
                                         "--backend", "serial", "--quiet", "--set", "sample.particles=200",
                                         "stages.0.max_steps=40000", "output.checkpoint_interval=500",
                                         "output.log_interval=200"};
-  auto with_out = [&](const fs::path& out, std::vector<std::string> extra = {}) {
-    std::vector<std::string> a = {run[0], run[1], "--out", out.string()};
-    a.insert(a.end(), extra.begin(), extra.end());
-    a.insert(a.end(), run.begin() + 2, run.end());
-    return a;
-  };
-  ASSERT_EQ(cli(with_out(dir / "whole")).code, 0);
+  ASSERT_EQ(cli(with_out(run, dir / "whole")).code, 0);
   const std::string whole = read_text(dir / "whole" / "log.csv");
   for (int delay_ms : {0, 150}) {
     const fs::path out = dir / ("killed" + std::to_string(delay_ms));
-    const pid_t pid = spawn_cli(with_out(out));
+    const pid_t pid = spawn_cli(with_out(run, out));
     // kill it some time after its first checkpoint, mid-run
     const auto t0 = std::chrono::steady_clock::now();
     while (!fs::exists(out / "checkpoint.h5") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30))
@@ -364,7 +352,7 @@ TEST(HostileInput, LogAfterAKillAndResumeIsTheUninterruptedOne) {
       ADD_FAILURE() << "the run finished before it was killed (" << delay_ms << " ms)";
       continue;
     }
-    const auto resumed = cli(with_out(out, {"--resume", (out / "checkpoint.h5").string()}));
+    const auto resumed = cli(with_out(run, out, {"--resume", (out / "checkpoint.h5").string()}));
     ASSERT_EQ(resumed.code, 0) << resumed.err;
     const std::string log = read_text(out / "log.csv");
     std::istringstream rows(log);
@@ -386,17 +374,11 @@ TEST(HostileInput, TriaxialCsvAfterAKillAndResumeIsTheUninterruptedOne) {
                                         "sample.from=\"" + gs::testing::small_a_state_path() + "\"",
                                         "stages.0.max_steps=1", "stages.1.max_ratio=1.04", "stages.1.moduli=false",
                                         "output.checkpoint_interval=1"};  // a checkpoint at every check
-  auto with_out = [&](const fs::path& out, std::vector<std::string> extra = {}) {
-    std::vector<std::string> a = {run[0], run[1], "--out", out.string()};
-    a.insert(a.end(), extra.begin(), extra.end());
-    a.insert(a.end(), run.begin() + 2, run.end());
-    return a;
-  };
-  ASSERT_EQ(cli(with_out(dir / "whole")).code, 0);
+  ASSERT_EQ(cli(with_out(run, dir / "whole")).code, 0);
   const std::string whole = read_text(dir / "whole" / "triaxial.csv");
   ASSERT_EQ(std::count(whole.begin(), whole.end(), '\n'), 3) << whole;  // header, 1, 1.03
   const fs::path out = dir / "killed";
-  const pid_t pid = spawn_cli(with_out(out));
+  const pid_t pid = spawn_cli(with_out(run, out));
   // killed as soon as the first level is recorded: mostly before the next check writes a checkpoint, and in
   // any case before the second level (~100 000 steps) is recorded
   const auto t0 = std::chrono::steady_clock::now();
@@ -410,7 +392,7 @@ TEST(HostileInput, TriaxialCsvAfterAKillAndResumeIsTheUninterruptedOne) {
   int status = 0;
   waitpid(pid, &status, 0);
   ASSERT_FALSE(WIFEXITED(status)) << "the run finished before it was killed";
-  const auto resumed = cli(with_out(out, {"--resume", (out / "checkpoint.h5").string()}));
+  const auto resumed = cli(with_out(run, out, {"--resume", (out / "checkpoint.h5").string()}));
   ASSERT_EQ(resumed.code, 0) << resumed.err;
   EXPECT_EQ(read_text(out / "triaxial.csv"), whole);
   EXPECT_EQ(read_text(out / "log.csv"), read_text(dir / "whole" / "log.csv"));

@@ -152,6 +152,32 @@ std::filesystem::path fresh_scratch_dir(const std::string& name) {
   return dir;
 }
 
+namespace {
+// In a forked child: NAME=VALUE entries into its environment.
+void set_environment(const std::vector<std::string>& env) {
+  for (const auto& e : env) {
+    const auto eq = e.find('=');
+    setenv(e.substr(0, eq).c_str(), eq == std::string::npos ? "" : e.substr(eq + 1).c_str(), 1);
+  }
+}
+}  // namespace
+
+pid_t spawn_cli(const std::vector<std::string>& args, const std::vector<std::string>& env) {
+  std::vector<std::string> argv_s = {GRAINSTATE_CLI};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (!freopen("/dev/null", "w", stdout) || !freopen("/dev/null", "w", stderr)) _exit(127);
+    set_environment(env);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
 CliOutcome run_cli(const std::vector<std::string>& args, const CliOptions& options) {
   std::vector<std::string> argv_s = options.launcher;
   argv_s.push_back(options.program.empty() ? std::string(GRAINSTATE_CLI) : options.program);
@@ -164,10 +190,7 @@ CliOutcome run_cli(const std::vector<std::string>& args, const CliOptions& optio
   if (pid == 0) {
     if (!freopen("/dev/null", "w", stdout) || !freopen(errf.c_str(), "w", stderr)) _exit(127);
     if (!freopen("/dev/null", "r", stdin)) _exit(127);
-    for (const auto& e : options.env) {
-      const auto eq = e.find('=');
-      setenv(e.substr(0, eq).c_str(), eq == std::string::npos ? "" : e.substr(eq + 1).c_str(), 1);
-    }
+    set_environment(options.env);
     execvp(argv[0], argv.data());
     _exit(127);
   }

@@ -2,6 +2,8 @@
 // What the tests share: the beads' material, the backend-parameterised fixture, a squeezed granular gas,
 // hand-made crystals with their Hertz contacts, and one small equilibrated procedure-A packing (made once per
 // test process).
+#include <sys/types.h>
+
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -75,5 +77,8 @@ struct CliOutcome {
   std::string err;         // what it wrote to stderr
 };
 CliOutcome run_cli(const std::vector<std::string>& args, const CliOptions& options = {});
+// The CLI started in the background (stdout and stderr discarded, `env` entries NAME=VALUE set); the caller
+// waits for it (waitpid) or kills it.
+pid_t spawn_cli(const std::vector<std::string>& args, const std::vector<std::string>& env = {});
 
 }  // namespace gs::testing
