@@ -197,3 +197,30 @@ TEST(ModuliCli, BadInputIsNamed) {
 }
 
 }  // namespace
+
+#include "grainstate/run.hpp"
+#include "grainstate/scene.hpp"
+
+// A compress stage with `moduli = true` (the sweeps' setting) reports, for each pressure, the moduli and
+// sound speeds that the stiffness matrix gives for its final state.
+TEST(Elasticity, CompressStageReportsTheModuliOfItsState) {
+  const auto scene = gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/sweep.toml",
+                                    {"sample.from=\"" + gs::testing::small_a_state_path() + "\"",
+                                     "stages.0.pressure=[1e4, 3e4]", "stages.0.max_steps=2000"});
+  gs::RunOptions opt;
+  opt.progress = false;
+  const auto r = gs::run_scene(scene, opt);
+  const auto& last = r.summary["stages"].back();
+  gs::analysis::StiffnessOptions so;
+  so.material = scene.material;
+  so.tangential = false;  // frictionless: central forces
+  so.min_contacts = gs::backbone_min_contacts(0.0);
+  const auto em = gs::analysis::elastic_moduli(r.final, so);
+  EXPECT_DOUBLE_EQ(last["bulk_modulus"].get<double>(), em.bulk_modulus);
+  EXPECT_DOUBLE_EQ(last["shear_modulus"].get<double>(), em.shear_modulus);
+  EXPECT_DOUBLE_EQ(last["v_p"].get<double>(), em.v_p);
+  EXPECT_DOUBLE_EQ(last["v_s"].get<double>(), em.v_s);
+  EXPECT_GT(em.v_p, em.v_s);
+  EXPECT_GT(em.v_s, 0.0);
+  for (const auto& st : r.summary["stages"]) EXPECT_TRUE(st.contains("v_p")) << st.dump();
+}

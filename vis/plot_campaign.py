@@ -3,9 +3,11 @@
 
     /usr/bin/python3 vis/plot_campaign.py DIR
 
-DIR/figures/sweeps.png: Phi and z* against P (log axis) for the runs of groups with plot = "sweep", one line
-per run, from the stages listed in DIR/runs/NAME/summary.json. DIR/figures/triaxial.png: eps_3 and Phi
-against sigma_3 / sigma_1 for the runs of groups with plot = "triaxial" (DIR/runs/NAME/triaxial.csv).
+DIR/figures/sweeps.png: Phi, z*, V_P and V_S against P (log axes) for the runs of groups with plot = "sweep",
+one line per run, from the stages listed in DIR/runs/NAME/summary.json (the sound speeds where the stages
+computed moduli: `moduli = true`, as scenes/sweep.toml does). DIR/figures/triaxial.png: eps_3, Phi and the
+fabric anisotropy chi against sigma_3 / sigma_1 for the runs of groups with plot = "triaxial"
+(DIR/runs/NAME/triaxial.csv).
 Runs that have not finished are left out. Uses Debian's python3-matplotlib; exits 3 when it is missing.
 """
 import csv
@@ -44,24 +46,31 @@ def finish(fig, axes, xlabel, ylabels, path, log_x=False):
 def sweep_points(run_dir):
     with open(os.path.join(run_dir, "summary.json")) as f:
         stages = json.load(f).get("stages", [])
-    pts = [(s["pressure"], s["phi"], s["z_star"]) for s in stages if "pressure" in s and "phi" in s]
-    return sorted(pts)
+    pts = [(s["pressure"], s["phi"], s["z_star"], s.get("v_p"), s.get("v_s"))
+           for s in stages if "pressure" in s and "phi" in s]
+    return sorted(pts, key=lambda p: p[0])
 
 
 def plot_sweeps(out, runs):
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = plt.subplots(2, 2, figsize=(10, 8))
+    panels = axes.ravel()
     for r in runs:
         pts = sweep_points(os.path.join(out, r["dir"]))
         if not pts:
             continue
-        p, phi, z = zip(*pts)
-        a1.plot(p, phi, "o-", label=r["name"])
-        a2.plot(p, z, "o-", label=r["name"])
-    finish(fig, (a1, a2), "P (Pa)", ("Φ", "z*"), os.path.join(out, "figures", "sweeps.png"), log_x=True)
+        p = [x[0] for x in pts]
+        for k, a in enumerate(panels):
+            ys = [(x[0], x[k + 1]) for x in pts if x[k + 1] is not None]
+            if ys:
+                a.plot([y[0] for y in ys], [y[1] for y in ys], "o-", label=r["name"])
+    for a in panels[2:]:
+        a.set_yscale("log")
+    finish(fig, panels, "P (Pa)", ("Φ", "z*", "V_P (m/s)", "V_S (m/s)"), os.path.join(out, "figures", "sweeps.png"),
+           log_x=True)
 
 
 def plot_triaxial(out, runs):
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4))
     for r in runs:
         path = os.path.join(out, r["dir"], "triaxial.csv")
         if not os.path.exists(path):
@@ -69,9 +78,9 @@ def plot_triaxial(out, runs):
         with open(path) as f:
             rows = list(csv.DictReader(f))
         ratio = [float(x["s3_over_s1"]) for x in rows]
-        a1.plot(ratio, [float(x["eps3"]) for x in rows], "o-", label=r["name"])
-        a2.plot(ratio, [float(x["phi"]) for x in rows], "o-", label=r["name"])
-    finish(fig, (a1, a2), "σ₃ / σ₁", ("ε₃", "Φ"), os.path.join(out, "figures", "triaxial.png"))
+        for a, key in zip(axes, ("eps3", "phi", "chi")):
+            a.plot(ratio, [float(x[key]) for x in rows], "o-", label=r["name"])
+    finish(fig, axes, "σ₃ / σ₁", ("ε₃", "Φ", "χ (fabric anisotropy)"), os.path.join(out, "figures", "triaxial.png"))
 
 
 def main():

@@ -70,6 +70,7 @@ struct CompressParams {  // isotropic stress control to `pressure` until equilib
   double pressure = 1e4;  // Pa
   std::int64_t max_steps = 2000000;
   std::string method = "damped";
+  bool moduli = false;  // stiffness-matrix moduli (B, G, V_P, V_S) of the final state in the summary entry
 };
 struct TriaxialParams {  // constant mean stress, sigma_3 raised level by level
   double pressure = 1e4;           // Pa, the constant mean stress P

@@ -152,6 +152,7 @@ const std::vector<Field<CompressParams>>& kind_fields(const CompressParams*) {
       {"pressure", &S::pressure, kPressureRange, kPressureDoc},
       {"max_steps", &S::max_steps, kMaxStepsRange, kMaxStepsDoc},
       {"method", &S::method, any(kMethodWords), kMethodDoc},
+      {"moduli", &S::moduli, any(), "stiffness-matrix moduli (B, G, V_P, V_S) of the stage's final state"},
   };
   return f;
 }

@@ -57,7 +57,7 @@ struct MemberTypes<OutputParams> : MembersOf<OutputParams, std::int64_t, double>
 template <>
 struct MemberTypes<StageParams> : MembersOf<StageParams, std::string, std::optional<double>, bool> {};
 template <>
-struct MemberTypes<CompressParams> : MembersOf<CompressParams, double, std::int64_t, std::string> {};
+struct MemberTypes<CompressParams> : MembersOf<CompressParams, double, std::int64_t, bool, std::string> {};
 template <>
 struct MemberTypes<TriaxialParams> : MembersOf<TriaxialParams, double, std::int64_t, bool, std::string> {};
 template <>

@@ -2,6 +2,14 @@
 
 namespace gs::run {
 
+analysis::ElasticModuli state_moduli(const RunContext& ctx, const Snapshot& snap, const analysis::Measurements& m) {
+  analysis::StiffnessOptions so;
+  so.material = ctx.scene.material;
+  so.tangential = ctx.material.friction > 0;
+  so.min_contacts = backbone_min_contacts(ctx.material.friction);
+  return analysis::elastic_moduli(snap, so, m);
+}
+
 const char* const kBudgetExhausted = "step budget (max_steps) exhausted WITHOUT reaching its goal";
 
 void CompressStage::replay(RunContext& ctx) const { ctx.hold_pressure(p_.pressure); }
@@ -15,6 +23,14 @@ StageOutcome CompressStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
   out.goal_reached = ctx.equilibrate(s.stage.name, {P, P, P}, s.first_step + p_.max_steps, p_.method);
   out.steps = ctx.engine->report().step - s.first_step;
   if (!out.goal_reached) entry["unmet"] = ctx.equilibrium.unmet().describe();
+  if (p_.moduli) {
+    const Snapshot snap = ctx.engine->snapshot();
+    const auto em = state_moduli(ctx, snap, analysis::measure(snap, backbone_min_contacts(ctx.material.friction)));
+    entry["bulk_modulus"] = em.bulk_modulus;
+    entry["shear_modulus"] = em.shear_modulus;
+    entry["v_p"] = em.v_p;
+    entry["v_s"] = em.v_s;
+  }
   return out;
 }
 

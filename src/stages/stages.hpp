@@ -10,10 +10,15 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 
+#include "grainstate/analysis/elasticity.hpp"
 #include "grainstate/scene.hpp"
 #include "run/context.hpp"
 
 namespace gs::run {
+
+// The stiffness-matrix moduli of the engine's state `snap` (measured as `m`), with tangential stiffness when
+// the material has friction: what compress and triaxial stages with `moduli = true` report.
+analysis::ElasticModuli state_moduli(const RunContext& ctx, const Snapshot& snap, const analysis::Measurements& m);
 
 struct StageRun {
   const StageParams& stage;

@@ -6,7 +6,6 @@
 
 #include <memory>
 
-#include "grainstate/analysis/elasticity.hpp"
 #include "grainstate/analysis/fabric.hpp"
 #include "stages/stages.hpp"
 
@@ -22,11 +21,7 @@ struct Moduli {
 };
 
 Moduli moduli_of(const RunContext& ctx, const Snapshot& snap, const analysis::Measurements& m) {
-  analysis::StiffnessOptions so;
-  so.material = ctx.scene.material;
-  so.tangential = ctx.material.friction > 0;
-  so.min_contacts = backbone_min_contacts(ctx.material.friction);
-  const auto em = analysis::elastic_moduli(snap, so, m);
+  const auto em = state_moduli(ctx, snap, m);
   return {0.5 * (em.stiffness[0][0] + em.stiffness[1][1]), em.c33, em.bulk_modulus, em.shear_modulus};
 }
 
