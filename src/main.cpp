@@ -9,6 +9,7 @@
 // Exit codes: 0 success, 1 bad input (scene, options, files; a usage error too), 2 the run failed (blow-up, a cell squeezed below
 // twice the interaction range), 3 internal error.
 #include <CLI/CLI.hpp>
+#include <sched.h>
 #include <Kokkos_Core.hpp>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -280,10 +281,28 @@ int export_command(const ExportArgs& a) {
   return 0;
 }
 
+// OpenMP thread binding (set before Kokkos starts; OMP_PROC_BIND or OMP_PLACES already in the environment, e.g.
+// a campaign slot's own cores, are kept). A process with a thread per CPU it may use binds them one per core
+// (spread); one with fewer threads is left unbound, since binding would put the first thread of every such
+// process (one-thread runs side by side, MPI ranks of a campaign) on the same CPU.
+void choose_thread_binding(int threads) {
+  cpu_set_t set;
+  const int cpus = sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : 1;
+  const char* env = std::getenv("OMP_NUM_THREADS");
+  const int n = threads > 0 ? threads : (env && std::atoi(env) > 0 ? std::atoi(env) : cpus);
+  if (n >= cpus) {
+    setenv("OMP_PROC_BIND", "spread", 0);
+    setenv("OMP_PLACES", "threads", 0);
+  } else {
+    setenv("OMP_PROC_BIND", "false", 0);
+  }
+}
+
 // Kokkos takes its own arguments; we pass only the thread count. Kokkos starts every backend it was built
 // with: a CUDA build needs a usable GPU even for --backend serial. False (and a message) when it cannot start.
 // `kargs` holds the arguments given to Kokkos for as long as it runs.
 bool start_kokkos(std::optional<Kokkos::ScopeGuard>& kokkos, std::vector<std::string>& kargs, int threads) {
+  choose_thread_binding(threads);
   if (threads > 0) kargs.push_back(kokkos_threads_flag(threads));
   std::vector<char*> kargv;
   for (auto& s : kargs) kargv.push_back(s.data());
@@ -301,10 +320,6 @@ bool start_kokkos(std::optional<Kokkos::ScopeGuard>& kokkos, std::vector<std::st
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Thread binding keeps OpenMP threads on their cores (and silences Kokkos' warning); users may override.
-  setenv("OMP_PROC_BIND", "spread", 0);
-  setenv("OMP_PLACES", "threads", 0);
-
   CLI::App app{"grainstate: dense sphere packings by DEM (Hertz-Mindlin, periodic stress-controlled cell)"};
   app.require_subcommand(1);
   int threads = 0;
