@@ -231,6 +231,31 @@ TEST(Triaxial, FrictionlessSampleUnderDeviatoricLoad) {
   fs::remove_all(out);
 }
 
+// A level where a small sample flows until its cell is too short for the interaction range fails like a level
+// without equilibrium: the loading ends in the last equilibrated level instead of stopping the run.
+TEST(Triaxial, ALevelThatSqueezesTheCellEndsTheLoading) {
+  gs::RunOptions opt;
+  opt.progress = false;
+  const auto a = gs::run_scene(
+      gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml", {"sample.particles=60"}), opt);
+  const fs::path out = gs::testing::fresh_scratch_dir("gs_triaxial_flow");
+  gs::write_state((out / "a.h5").string(), a.final, {"", "{}", "A"});
+  const auto t = gs::run_scene(
+      gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/triaxial_A.toml",
+                     {"sample.from=\"" + (out / "a.h5").string() + "\"", "stages.0.max_steps=1",
+                      "stages.1.stress_step=0.1", "stages.1.moduli=false"}),
+      opt);
+  const auto& st = t.summary["stages"][1];
+  ASSERT_TRUE(st.contains("failure")) << st.dump();
+  EXPECT_NE(st["failure"].get<std::string>().find("flowed"), std::string::npos) << st.dump();
+  const double sustained = st["largest_sustained_ratio"].get<double>();
+  EXPECT_GE(sustained, 1.0);
+  EXPECT_GT(st["failed_ratio"].get<double>(), sustained);
+  const auto& sig = t.measurements.stress;
+  EXPECT_NEAR(sig[2][2] / sig[0][0], sustained, 2e-3) << "ends in the last sustained level";
+  fs::remove_all(out);
+}
+
 // Extreme cases that must run to equilibrium, not blow up: 50 beads (a cell ~4 diameters wide) at 1 kPa
 // (kappa = 1.8e5, the softest contacts of the range), and a very rough material, mu = 1, from a cold gas.
 TEST(ExtremeCases, TinySoftSampleAndHighFrictionReachEquilibrium) {

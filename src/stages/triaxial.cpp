@@ -1,12 +1,14 @@
 // Triaxial compression at constant mean stress P: level n has sigma_3 = P (1 + n step), sigma_1 = sigma_2 =
 // P (1 - n step / 2), each equilibrated within max_steps; the stage ends at the first level that is not (the
-// engine goes back to the last level that was) or beyond max_ratio. One row of DIR/triaxial.csv per
+// engine goes back to the last level that was; so does a level where the sample flows until its cell is too
+// small for the interaction range) or beyond max_ratio. One row of DIR/triaxial.csv per
 // equilibrated level.
 #include <fmt/format.h>
 
 #include <memory>
 
 #include "grainstate/analysis/fabric.hpp"
+#include "grainstate/kernels/errors.hpp"
 #include "stages/stages.hpp"
 
 namespace gs::run {
@@ -77,13 +79,23 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     ctx.engine->set_cell_control(ctx.config.cell);
     if (tp.level_first_step < 0) tp.level_first_step = ctx.engine->report().step;  // a resumed level keeps its own
     const std::int64_t level_first = tp.level_first_step;
-    if (!ctx.equilibrate(s.stage.name, sigma, level_first + p_.max_steps, p_.method)) {
+    bool equilibrated = false;
+    std::string flowed;
+    try {
+      equilibrated = ctx.equilibrate(s.stage.name, sigma, level_first + p_.max_steps, p_.method);
+    } catch (const SimulationError& e) {  // the sample flowed until its cell was too small: the level failed
+      if (last_ok.state.particles.id.empty()) throw;
+      flowed = e.what();
+    }
+    if (!equilibrated) {
       failed = ratio;
       ok = false;
+      entry["failure"] = flowed.empty() ? "no equilibrium within max_steps" : "the sample flowed: " + flowed;
       if (ctx.options.progress)
-        fmt::print(stderr, "[{}] sigma3/sigma1 = {:.4f}: no equilibrium within {} steps; the largest sustained "
-                   "ratio is {:.4f}{}\n", s.stage.name, ratio, p_.max_steps, sustained,
-                   tp.rows.empty() ? "" : " (the stage ends in that level's state)");
+        fmt::print(stderr, "[{}] sigma3/sigma1 = {:.4f}: {}; the largest sustained ratio is {:.4f}{}\n", s.stage.name,
+                   ratio, flowed.empty() ? fmt::format("no equilibrium within {} steps", p_.max_steps)
+                                         : "the sample flowed (" + flowed + ")",
+                   sustained, tp.rows.empty() ? "" : " (the stage ends in that level's state)");
       if (!last_ok.state.particles.id.empty()) {
         ctx.config.cell = ctx.stress_control(last_sigma);
         ctx.engine = make_engine(last_ok, ctx.config);
