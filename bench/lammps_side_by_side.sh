@@ -45,7 +45,9 @@ grainstate_run() {
   OMP_NUM_THREADS=$ranks "${pin[@]}" "$bench" --friction 0.3 --steps "$steps" --sizes "$1" --backends $backend \
     --lammps "$work" --packing "$work/base.h5" --triad-mib 0 > "$work/grainstate.md" 2>> "$work/grainstate.err" ||
     { cat "$work/grainstate.err" >&2; exit 1; }
-  awk -F'|' '$2 + 0 > 0 { gsub(/ /, "", $2); gsub(/ /, "", $10); print $2, $10 }' "$work/grainstate.md" | tail -1
+  # the particle-steps/s column, found by its header
+  awk -F'|' '/particle-steps\/s/ { for (i = 1; i <= NF; i++) { h = $i; gsub(/ /, "", h); if (h == "particle-steps/s") col = i } next }
+             col && $2 + 0 > 0 { b = $2; v = $col; gsub(/ /, "", b); gsub(/ /, "", v); print b, v }' "$work/grainstate.md" | tail -1
 }
 lammps_run() {
   "${pin[@]}" mpirun -np "$ranks" --bind-to "$bind" lmp -in "$root/bench/lammps/in.side_by_side" -var data "$work/packing_$1.data" \
