@@ -39,12 +39,7 @@ std::string small_campaign() {
 }
 const char* kRuns[] = {"A_seed1", "A_seed2", "A_seed3", "sweep_seed1"};
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using gs::testing::read_text;
 
 using gs::testing::run_cli;
 

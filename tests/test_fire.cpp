@@ -326,16 +326,6 @@ TEST(FireScene, MethodIsOneOfTwoWordsAndFireNeedsAFrictionlessScene) {
 #include <sstream>
 #include <thread>
 
-namespace {
-
-std::string file_text(const std::filesystem::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-}  // namespace
 
 // `grainstate run --resume` through a FIRE stage: a run killed (SIGKILL) after a checkpoint taken while FIRE
 // was active, then resumed, writes the log and the final state of the run that was not interrupted.
@@ -368,7 +358,7 @@ TEST(FireRun, KilledMidFireAndResumedIsTheUninterruptedRun) {
   ASSERT_TRUE(cp.fire.active) << "the checkpoint was not taken during FIRE";
   const auto resumed = gs::testing::run_cli(args(out, {"--resume", (out / "checkpoint.h5").string()}));
   ASSERT_EQ(resumed.code, 0) << resumed.err;
-  EXPECT_EQ(file_text(out / "log.csv"), file_text(dir / "whole" / "log.csv"));
+  EXPECT_EQ(gs::testing::read_text(out / "log.csv"), gs::testing::read_text(dir / "whole" / "log.csv"));
   const State a = read_state((dir / "whole" / "state.h5").string()).state;
   const State b = read_state((out / "state.h5").string()).state;
   ASSERT_EQ(a.particles.size(), b.particles.size());

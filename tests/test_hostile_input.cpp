@@ -296,10 +296,7 @@ TEST(HostileInput, CorruptedStateFilesNeverCrash) {
 
 namespace {
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), {});
-}
+using gs::testing::read_text;
 
 // A fresh scratch folder holding a scene (`text`), and runs of that scene into its output folder `out`.
 struct SceneFolder {

@@ -9,17 +9,13 @@
 #include "grainstate/scene.hpp"
 #include "scene/schema.hpp"
 #include "testing_paths.hpp"
+#include "testing_samples.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using gs::testing::read_text;
 
 // The text of docs/scene.md under the heading of a section ("## `[sample]`" up to the next "## ").
 std::string doc_section(const std::string& doc, const std::string& section) {

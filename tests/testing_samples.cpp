@@ -162,6 +162,11 @@ void set_environment(const std::vector<std::string>& env) {
 }
 }  // namespace
 
+std::string read_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
 pid_t spawn_cli(const std::vector<std::string>& args, const std::vector<std::string>& env) {
   std::vector<std::string> argv_s = {GRAINSTATE_CLI};
   argv_s.insert(argv_s.end(), args.begin(), args.end());

@@ -77,6 +77,8 @@ struct CliOutcome {
   std::string err;         // what it wrote to stderr
 };
 CliOutcome run_cli(const std::vector<std::string>& args, const CliOptions& options = {});
+// The whole content of a file, byte for byte ("" when it cannot be read).
+std::string read_text(const std::filesystem::path& path);
 // The CLI started in the background (stdout and stderr discarded, `env` entries NAME=VALUE set); the caller
 // waits for it (waitpid) or kills it.
 pid_t spawn_cli(const std::vector<std::string>& args, const std::vector<std::string>& env = {});
