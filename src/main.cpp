@@ -9,7 +9,6 @@
 // Exit codes: 0 success, 1 bad input (scene, options, files; a usage error too), 2 the run failed (blow-up, a cell squeezed below
 // twice the interaction range), 3 internal error.
 #include <CLI/CLI.hpp>
-#include <sched.h>
 #include <Kokkos_Core.hpp>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -21,6 +20,7 @@
 #include <optional>
 
 #include "campaign/cli.hpp"
+#include "campaign/schedule.hpp"
 #include "run/output_folder.hpp"
 #include "scene/compare.hpp"
 #include "grainstate/io.hpp"
@@ -286,8 +286,7 @@ int export_command(const ExportArgs& a) {
 // (spread); one with fewer threads is left unbound, since binding would put the first thread of every such
 // process (one-thread runs side by side, MPI ranks of a campaign) on the same CPU.
 void choose_thread_binding(int threads) {
-  cpu_set_t set;
-  const int cpus = sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : 1;
+  const int cpus = static_cast<int>(gs::campaign::usable_cpus().size());
   const char* env = std::getenv("OMP_NUM_THREADS");
   const int n = threads > 0 ? threads : (env && std::atoi(env) > 0 ? std::atoi(env) : cpus);
   if (n >= cpus) {
