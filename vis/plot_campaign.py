@@ -58,7 +58,6 @@ def plot_sweeps(out, runs):
         pts = sweep_points(os.path.join(out, r["dir"]))
         if not pts:
             continue
-        p = [x[0] for x in pts]
         for k, a in enumerate(panels):
             ys = [(x[0], x[k + 1]) for x in pts if x[k + 1] is not None]
             if ys:
