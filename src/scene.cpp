@@ -238,7 +238,7 @@ void parse_stage(const toml::table& table, std::size_t k, const std::string& ori
   }
   std::visit([&](auto& p) { t.read(schema::kind_fields(&p), p); }, st.params);
   if (const std::string* m = stage_method(st.params))
-    require(*m == "damped" || *m == "fire", t, "method", std::string("must be ") + kMethodWords);
+    require(*m == "damped" || *m == "cundall" || *m == "fire", t, "method", std::string("must be ") + kMethodWords);
   reject_other_kinds_keys(t, *kind);
   if (st.name.empty()) st.name = fmt::format("{}{}", type, k);
   require(valid_name(st.name), t, "name", kNameRule);
@@ -257,7 +257,7 @@ void parse_stage(const toml::table& table, std::size_t k, const std::string& ori
 
 }  // namespace
 
-const char* const kMethodWords = "\"damped\" or \"fire\"";
+const char* const kMethodWords = "\"damped\", \"cundall\" or \"fire\"";
 
 const std::string* stage_method(const StageKindParams& p) {
   if (const auto* c = std::get_if<CompressParams>(&p)) return &c->method;
@@ -285,12 +285,12 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
     os << doc;
     s.source_text = os.str();
   }
-  const std::set<std::string> sections = {"name",        "sample", "material", "numerics", "fire",
-                                          "equilibrium", "stages", "output"};
+  const std::set<std::string> sections = {"name", "sample",      "material", "numerics", "fire",
+                                          "cundall", "equilibrium", "stages",   "output"};
   for (const auto& [k, v] : doc)
     if (!sections.count(std::string(k.str())))
       throw SceneError(fmt::format("{}: unknown key '{}' (known sections: name, sample, material, numerics, "
-                                   "fire, equilibrium, stages, output)",
+                                   "fire, cundall, equilibrium, stages, output)",
                                    origin, k.str()));
   {
     Table root(&doc, "", origin);
@@ -318,6 +318,7 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
     require(s.fire.dt_min <= s.fire.dt_start && s.fire.dt_start <= s.fire.dt_max, t, "dt_start",
             "must lie in [fire.dt_min, fire.dt_max]");
   }
+  read_section(section("cundall"), "cundall", origin, schema::cundall_fields(), s.cundall);
   read_section(section("equilibrium"), "equilibrium", origin, schema::equilibrium_fields(), s.equilibrium);
   read_section(section("output"), "output", origin, schema::output_fields(), s.output);
 

@@ -297,7 +297,7 @@ TEST(FireRun, BlowUpStopsTheStageWithADiagnosis) {
   EXPECT_THROW(run_scene(s, opt), RunError);
 }
 
-TEST(FireScene, MethodIsOneOfTwoWordsAndFireNeedsAFrictionlessScene) {
+TEST(FireScene, MethodIsAKnownWordAndFireNeedsAFrictionlessScene) {
   EXPECT_NO_THROW(parse_scene(fire_scene(60), "ok"));
   try {
     parse_scene("[[stages]]\ntype = \"compress\"\nmethod = \"newton\"\n", "bad-method");

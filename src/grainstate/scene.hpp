@@ -61,8 +61,17 @@ struct FireSceneParams : FireParams {
   double handover = 1000.0;
 };
 
-// How a stress-controlled stage equilibrates: "damped" (velocity Verlet with the contact dashpots) or "fire"
-// (FIRE minimisation of the enthalpy; frictionless stages).
+// The [cundall] section: Cundall's local damping for every stage with method = "cundall". `damping`: alpha in
+// (0, 1); `handover`: such a stage first runs damped dynamics until the Agnolin-Roux criterion holds with every
+// tolerance times this factor, then the local damping (0: from the start), as for FIRE.
+struct CundallSceneParams {
+  double damping = 0.3;
+  double handover = 1000.0;
+};
+
+// How a stress-controlled stage equilibrates: "damped" (velocity Verlet with the contact dashpots), "cundall"
+// (the same steps, Cundall's local damping in place of the dashpots, after a damped handover) or "fire" (FIRE
+// minimisation of the enthalpy after a damped handover; frictionless stages).
 extern const char* const kMethodWords;  // the allowed values, for messages and docs
 
 // Each kind owns its keys; a key of another kind in a stage is an error naming it.
@@ -116,6 +125,7 @@ struct Scene {
   MaterialParams material;  // the engine's struct (contact_formulas.hpp)
   NumericsParams numerics;
   FireSceneParams fire;
+  CundallSceneParams cundall;
   EquilibriumParams equilibrium;
   std::vector<StageParams> stages;
   OutputParams output;

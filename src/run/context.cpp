@@ -134,6 +134,7 @@ RunContext::RunContext(const Scene& s, const RunOptions& o, Start start)
   config.time_step = stable_time_step(scene, scales, target, 0.0);
   engine = resuming() ? make_engine(start.checkpoint, config) : make_engine(start.initial, config, start.history);
   first_step = engine->report().step;
+  if (resuming()) position_.handover_step = resume_->handover_step;  // the interrupted equilibration's
   // Output folder only once the input has been validated and the sample built.
   if (writes()) {
     if (options.overwrite) clear_run_outputs(options.out_dir);
@@ -221,6 +222,11 @@ void RunContext::after_check(const std::string& stage, const StepReport& r, bool
 
 Relaxation RunContext::relaxation(const std::string& method) const {
   Relaxation r;
+  if (method == "cundall") {
+    r.method = Relaxation::Method::Cundall;
+    r.local_damping = scene.cundall.damping;
+    return r;
+  }
   if (method != "fire") return r;
   r.method = Relaxation::Method::Fire;
   r.fire = scene.fire;
@@ -232,27 +238,32 @@ Relaxation RunContext::relaxation(const std::string& method) const {
 bool RunContext::equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last,
                              const std::string& method) {
   equilibrium.reset();
-  // FIRE stages: damped dynamics until the handover criterion holds (checked before each advance, so that a
-  // run resumed from a checkpoint switches where the uninterrupted one did), FIRE from there on.
+  // Cundall and FIRE stages: damped dynamics until the handover criterion holds (checked before each advance,
+  // so that a run resumed from a checkpoint switches where the uninterrupted one did; the checkpoint records
+  // the switch), the method from there on.
   const bool fire = method == "fire";
-  bool fire_on = fire && engine->fire_state().active;  // a resumed FIRE stage continues by FIRE
+  const double factor = fire ? scene.fire.handover : scene.cundall.handover;
+  bool switched = method == "damped" || position_.handover_step >= 0 ||
+                  (fire && engine->fire_state().active);  // a resumed stage continues by its method
   EquilibriumParams loose = scene.equilibrium;
-  loose.force_tolerance *= scene.fire.handover;
-  loose.stress_tolerance *= scene.fire.handover;
-  loose.kinetic_tolerance *= scene.fire.handover;
+  loose.force_tolerance *= factor;
+  loose.stress_tolerance *= factor;
+  loose.kinetic_tolerance *= factor;
   AgnolinRoux handover(loose, scales.d_mean);
-  engine->set_relaxation(fire_on ? relaxation(method) : Relaxation{});
+  engine->set_relaxation(switched ? relaxation(method) : Relaxation{});
   bool done = false;
   while (!done && engine->report().step < last) {
-    if (fire && !fire_on && (scene.fire.handover == 0 || handover.met(engine->report(), sigma, target))) {
+    if (!switched && (factor == 0 || handover.met(engine->report(), sigma, target))) {
       engine->set_relaxation(relaxation(method));
-      fire_on = true;
+      switched = true;
+      position_.handover_step = engine->report().step;
     }
     const auto& r =
         engine->advance(std::min<std::int64_t>(scene.equilibrium.check_interval, last - engine->report().step));
     done = equilibrium.met(r, sigma, target);
     after_check(stage, r, done);
   }
+  position_.handover_step = -1;
   engine->set_relaxation(Relaxation{});
   return done;
 }

@@ -76,10 +76,12 @@ class RunContext {
   // checkpoint when due. `done`: the stage reached its goal (its last log row).
   void after_check(const std::string& stage, const StepReport& r, bool done);
   // Steps under stress control to `sigma` until the Agnolin-Roux criterion holds (true) or step `last`, by
-  // `method` ("damped" or "fire", a stage's `method` key); the engine steps by damped dynamics afterwards.
+  // `method` ("damped", "cundall" or "fire", a stage's `method` key); the engine steps by damped dynamics
+  // afterwards.
   bool equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last,
                    const std::string& method);
-  // The engine's relaxation for a stage's `method`: FIRE's cell coordinates scaled by N a and m_mean / N.
+  // The engine's relaxation for a stage's `method`: Cundall's alpha from [cundall]; FIRE's cell coordinates
+  // scaled by N a and m_mean / N.
   Relaxation relaxation(const std::string& method) const;
   // The largest net force over a^2 P.
   double force_ratio(const StepReport& r) const;

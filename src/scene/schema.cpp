@@ -44,7 +44,8 @@ namespace {
 const Range kPressureRange = positive("Pa");
 const char* const kPressureDoc = "target pressure P (Pa); compress: a list expands into a sweep, one stage per value";
 const Range kMaxStepsRange = at_least(1);
-const char* const kMethodDoc = "how the stage equilibrates: damped dynamics or FIRE (frictionless; docs/relaxation.md)";
+const char* const kMethodDoc =
+    "how the stage equilibrates: damped dynamics, local (Cundall) damping or FIRE (frictionless; docs/relaxation.md)";
 const char* const kMaxStepsDoc = "step budget (triaxial: per level); an exhausted budget ends the stage unmet";
 
 }  // namespace
@@ -108,6 +109,16 @@ const std::vector<Field<FireSceneParams>>& fire_fields() {
       {"cell_mass", &S::cell_mass, positive("units of m_mean / N"), "inertia of each cell coordinate N a ln L"},
       {"handover", &S::handover, non_negative("0: FIRE from the first step"),
        "damped dynamics until the criterion holds with every tolerance times this, then FIRE"},
+  };
+  return f;
+}
+
+const std::vector<Field<CundallSceneParams>>& cundall_fields() {
+  using S = CundallSceneParams;
+  static const std::vector<Field<S>> f = {
+      {"damping", &S::damping, in(0, 1, "()"), "Cundall's alpha: -alpha |F_k| sgn(v_k) on every force component"},
+      {"handover", &S::handover, non_negative("0: local damping from the first step"),
+       "damped dynamics until the criterion holds with every tolerance times this, then local damping"},
   };
   return f;
 }
@@ -251,6 +262,7 @@ std::vector<KeyInfo> scene_keys() {
   append(out, "material", material_fields());
   append(out, "numerics", numerics_fields());
   append(out, "fire", fire_fields());
+  append(out, "cundall", cundall_fields());
   append(out, "equilibrium", equilibrium_fields());
   append(out, "output", output_fields());
   out.push_back({"stages", "type", "string", "compress, triaxial, dilate, shake", "\"compress\"", "", kTypeDoc});

@@ -63,6 +63,8 @@ struct MemberTypes<TriaxialParams> : MembersOf<TriaxialParams, double, std::int6
 template <>
 struct MemberTypes<FireSceneParams> : MembersOf<FireSceneParams, double, int> {};
 template <>
+struct MemberTypes<CundallSceneParams> : MembersOf<CundallSceneParams, double> {};
+template <>
 struct MemberTypes<DilateParams> : MembersOf<DilateParams, double> {};
 template <>
 struct MemberTypes<ShakeParams> : MembersOf<ShakeParams, std::int64_t, double> {};
@@ -81,6 +83,7 @@ const std::vector<Field<SampleParams>>& sample_fields();
 const std::vector<Field<MaterialParams>>& material_fields();
 const std::vector<Field<NumericsParams>>& numerics_fields();
 const std::vector<Field<FireSceneParams>>& fire_fields();
+const std::vector<Field<CundallSceneParams>>& cundall_fields();
 const std::vector<Field<EquilibriumParams>>& equilibrium_fields();
 const std::vector<Field<OutputParams>>& output_fields();
 // [[stages]]: the keys every kind has (`type` is read first, to choose the kind's rows)...

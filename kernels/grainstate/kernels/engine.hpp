@@ -32,10 +32,13 @@ struct CellControl {
 };
 
 // How the engine steps: Damped, velocity Verlet with the contact dashpots and the damped cell of
-// CellControl (physical dynamics); Fire, the FIRE minimiser of the enthalpy (frictionless engines).
+// CellControl (physical dynamics); Cundall, the same steps with Cundall's local non-viscous damping of every
+// force and torque component (-local_damping |F_k| sgn(v_k)) in place of the contact dashpots; Fire, the FIRE
+// minimiser of the enthalpy (frictionless engines). The work of the local damping counts as dissipated energy.
 struct Relaxation {
-  enum class Method { Damped, Fire };
+  enum class Method { Damped, Cundall, Fire };
   Method method = Method::Damped;
+  double local_damping = 0.0;  // Cundall: alpha in (0, 1)
   FireParams fire;
   FireCell cell;
 };

@@ -137,18 +137,19 @@ class EngineImpl final : public Engine {
     if (fire_.active) {
       report_.dt = fire_.base_dt;
       fire_ = FireState{};
-      law_ = current_law();
     }
     relaxation_ = r;
+    law_ = current_law();
   }
   void set_material(const MaterialParams& m) override {
     config_.material = m;
     law_ = current_law();
   }
   // FIRE minimises the enthalpy: its forces are the potential's gradient, without the contact dashpots.
+  // Cundall's local damping replaces the dashpots.
   Law current_law() const {
     MaterialParams m = config_.material;
-    if (fire_.active) m.damping_ratio = 0.0;
+    if (fire_.active || relaxation_.method == Relaxation::Method::Cundall) m.damping_ratio = 0.0;
     return make_law<Law>(m);
   }
 
@@ -426,8 +427,9 @@ class EngineImpl final : public Engine {
     using Half = Kick<PRows, VRows, Scalars, kFrictional>;
     const int n = particles_.size();
     const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
+    const double local = relaxation_.method == Relaxation::Method::Cundall ? relaxation_.local_damping : 0.0;
     const Half half{rows_of<4>(particles_.v), f, particles_.mass, dt, rows_of<3>(particles_.omega), torque,
-                    particles_.radius};
+                    particles_.radius, local};
     if constexpr (kScatter) {  // the sums are in f and torque already
       using Finish = ScaleCouples<VRows, Scalars, kFrictional>;
       using Pass = Chunked<Fused<Finish, Half, KickStats>, KickStats, kParticleChunk>;
@@ -444,6 +446,7 @@ class EngineImpl final : public Engine {
                           stats, kick_partials_);
     }
     record_kick(stats);
+    report_.dissipated_energy += stats.sum[kLocalDampingWork];
   }
 
   template <class Stats>

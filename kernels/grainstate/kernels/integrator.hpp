@@ -56,7 +56,7 @@ struct KickDrift {
   }
 };
 
-enum KickSum { kKxx, kKyy, kKzz, kKyz, kKxz, kKxy, kLoadedKinetic, kRotational, kKickSums };
+enum KickSum { kKxx, kKyy, kKzz, kKyz, kKxz, kKxy, kLoadedKinetic, kRotational, kLocalDampingWork, kKickSums };
 enum KickMax { kForce2, kNonFinite, kTorque2, kKickMaxes };
 using KickStats = SumMax<kKickSums, kKickMaxes>;
 
@@ -71,8 +71,31 @@ KOKKOS_INLINE_FUNCTION void add_kinetic_stress(Stats& acc, double m, const Vec3&
   acc.sum[kKxy] += m * vi.x * vi.y;
 }
 
+// Cundall's local non-viscous damping: the force -alpha |F_k| sgn(v_k) per component k, opposing the motion
+// with a fraction alpha of the unbalanced force whatever the frequency (zero where v_k = 0).
+KOKKOS_INLINE_FUNCTION Vec3 local_damping_force(const Vec3& f, const Vec3& v, double alpha) {
+  auto one = [alpha](double fk, double vk) {
+    const double a = fk < 0 ? -fk : fk;
+    return vk > 0 ? -alpha * a : (vk < 0 ? alpha * a : 0.0);
+  };
+  return {one(f.x, v.x), one(f.y, v.y), one(f.z, v.z)};
+}
+
+// One velocity update u -> u + dt/2 g/j + dt d/j with the local damping d of g at u, as in a leapfrog kick whose
+// damping is applied once per step; returns the new u and adds the damping's work, exactly the part of the
+// kinetic-energy change dt d.(u + u_new)/2 that it makes, to `removed` (>= 0).
+KOKKOS_INLINE_FUNCTION Vec3 locally_damped_half_kick(const Vec3& u, const Vec3& g, double inertia, double dt,
+                                                     double alpha, double& removed) {
+  const Vec3 d = local_damping_force(g, u, alpha);
+  const Vec3 un = u + (0.5 * dt / inertia) * g + (dt / inertia) * d;
+  removed -= 0.5 * dt * dot(d, u + un);
+  return un;
+}
+
 // Second half kick (and, Frictional, the angular one); reduces the kinetic stress (times V), the kinetic energy
 // of particles in contact, the largest net force and (Frictional) the rotational energy and largest torque.
+// local_damping > 0 (Relaxation::Method::Cundall): forces and torques are locally damped, once per step, and
+// the work removed is reduced into kLocalDampingWork.
 template <class Padded, class Vectors, class Scalars, bool Frictional>
 struct Kick {
   Padded v;
@@ -82,18 +105,29 @@ struct Kick {
   Vectors omega;  // Frictional only
   typename Vectors::const_type torque;
   Scalars radius;
+  double local_damping = 0.0;
 
   KOKKOS_INLINE_FUNCTION void operator()(int i, KickStats& acc) const {
     if constexpr (Frictional) {
       double inertia;
-      const Vec3 w = spin_half_kick(omega, torque, mass, radius, i, dt, inertia);
+      Vec3 w;
+      if (local_damping > 0.0) {
+        inertia = 0.4 * mass(i) * radius(i) * radius(i);
+        w = locally_damped_half_kick(load3(omega, i), load3(torque, i), inertia, dt, local_damping,
+                                     acc.sum[kLocalDampingWork]);
+        store3(omega, i, w);
+      } else {
+        w = spin_half_kick(omega, torque, mass, radius, i, dt, inertia);
+      }
       acc.sum[kRotational] += 0.5 * inertia * norm2(w);
       const double t2 = norm2(load3(torque, i));
       if (t2 > acc.max[kTorque2]) acc.max[kTorque2] = t2;
     }
     const double m = mass(i);
     const Vec3 fi = load3(f, i);
-    const Vec3 vi = load3(v, i) + (0.5 * dt / m) * fi;
+    const Vec3 vi = local_damping > 0.0
+                        ? locally_damped_half_kick(load3(v, i), fi, m, dt, local_damping, acc.sum[kLocalDampingWork])
+                        : load3(v, i) + (0.5 * dt / m) * fi;
     store3(v, i, vi);
     add_kinetic_stress(acc, m, vi);
     const double f2 = norm2(fi);

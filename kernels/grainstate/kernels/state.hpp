@@ -73,7 +73,7 @@ struct StepReport {
   std::int64_t collisions = 0;     // contacts begun since the engine started (frictional engines)
   double mean_mobilised_friction = 0;  // <|F_T| / (mu F_N)> over contacts
   double elastic_energy = 0;       // J, stored in contacts
-  double dissipated_energy = 0;    // J, cumulative viscous dissipation since the engine started
+  double dissipated_energy = 0;    // J, cumulative, since the engine started: dashpots and local damping
   double max_force = 0;            // N, largest net force on a particle
   double max_torque = 0;           // N m, largest net torque (frictional engines)
   double max_overlap_ratio = 0;    // largest h / (2 min(Ri, Rj))
