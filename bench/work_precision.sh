@@ -3,16 +3,16 @@
 # reference when the time-step factor, the damping ratio zeta or the equilibrium tolerance change, against
 # the wall time each run takes. One parameter varies at a time from the shipped defaults (time step factor
 # 0.2, zeta 0.98, tolerances 1e-4); the reference is time step factor 0.05 with tolerances 1e-5, damped.
-# Every other setting runs once per relaxation method (`stages.0.method`: damped dynamics, FIRE after the
-# gas has jammed; docs/relaxation.md), against the same reference.
+# Every other setting runs once per relaxation method (`stages.0.method`: damped dynamics; local damping or
+# FIRE after the gas has jammed; docs/relaxation.md), against the same reference.
 #
-#   bash bench/work_precision.sh [--particles N] [--seeds 1,2,3] [--methods damped,fire] [--threads T] [--out DIR]
+#   bash bench/work_precision.sh [--particles N] [--seeds 1,2,3] [--methods damped,cundall,fire] [--threads T] [--out DIR]
 #
 # Writes DIR/work_precision.csv (one row per run) and DIR/work_precision.md (errors against the reference of
 # the same seed, averaged over seeds, beside the seed-to-seed spread of the reference: below that spread a
 # difference is protocol noise, not numerical error). vis/plot_work_precision.py draws DIR/work_precision.png.
 set -euo pipefail
-particles=500 seeds=1,2,3 methods=damped,fire threads=1 out=out/work_precision
+particles=500 seeds=1,2,3 methods=damped,cundall,fire threads=1 out=out/work_precision
 while [ $# -gt 0 ]; do
   case "$1" in
     --particles) particles=$2; shift 2 ;;
@@ -27,7 +27,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 gs=${GRAINSTATE_BIN:-$root/build/bin/grainstate}  # GRAINSTATE_BIN: another build
 [ -x "$gs" ] || { echo "work_precision: build first (bash tools/setup.sh)" >&2; exit 1; }
 for m in ${methods//,/ }; do
-  case "$m" in damped|fire) ;; *) echo "work_precision: --methods: unknown method '$m' (damped, fire)" >&2; exit 1 ;; esac
+  case "$m" in damped|cundall|fire) ;; *) echo "work_precision: --methods: unknown method '$m' (damped, cundall, fire)" >&2; exit 1 ;; esac
 done
 mkdir -p "$out/runs"
 csv=$out/work_precision.csv

@@ -5,8 +5,8 @@
 
 One panel per measured quantity (Phi, z*, B): the difference from the reference run of the same seed,
 averaged over seeds, against the mean wall time, one marker per run label (circles: damped dynamics,
-squares: FIRE); the dashed line is the seed-to-seed spread of the reference (differences below it are
-protocol noise, not numerical error).
+squares: FIRE, triangles: local damping); the dashed line is the seed-to-seed spread of the reference
+(differences below it are protocol noise, not numerical error).
 """
 import csv
 import statistics
@@ -16,6 +16,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+
+
+# marker and colour per relaxation method
+MARKS = {"damped": ("o", "C0"), "fire": ("s", "C1"), "cundall": ("^", "C2")}
 
 
 def main(path, out):
@@ -35,8 +39,8 @@ def main(path, out):
                 abs(float(r[key]) - float(ref[r["seed"]][key])) / (float(ref[r["seed"]][key]) if relative else 1.0)
                 for r in rs)
             wall = statistics.mean(float(r["wall_seconds"]) for r in rs)
-            fire = rs[0].get("method", "damped") == "fire"
-            ax.loglog([wall], [max(err, 1e-9)], "s" if fire else "o", color="C1" if fire else "C0")
+            marker, colour = MARKS.get(rs[0].get("method", "damped"), MARKS["damped"])
+            ax.loglog([wall], [max(err, 1e-9)], marker, color=colour)
             ax.annotate(lab, (wall, max(err, 1e-9)), textcoords="offset points", xytext=(4, 4), fontsize=8)
         vals = [float(r[key]) for r in ref.values()]
         if len(vals) > 1:
