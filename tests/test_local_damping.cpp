@@ -3,14 +3,8 @@
 // frictional engines, and the stage method in scenes.
 #include <gtest/gtest.h>
 
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <thread>
 
 #include "grainstate/io.hpp"
 #include "grainstate/run.hpp"
@@ -243,34 +237,8 @@ TEST(LocalDampingRun, KilledMidStageAndResumedIsTheUninterruptedRun) {
   namespace fs = std::filesystem;
   const fs::path dir = gs::testing::fresh_scratch_dir("gs_cundall_resume");
   // a jammed 300-bead state recompressed to 10 P by local damping from the first step
-  auto args = [&](const fs::path& out, std::vector<std::string> extra) {
-    std::vector<std::string> a = {"run", std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml", "--out",
-                                  out.string(), "--backend", "serial", "--quiet"};
-    a.insert(a.end(), extra.begin(), extra.end());
-    for (const char* s : {"--set", "stages.0.pressure=1e5", "stages.0.method=\"cundall\"", "cundall.handover=0",
-                          "output.checkpoint_interval=200", "output.log_interval=100"})
-      a.push_back(s);
-    a.push_back("sample.from=\"" + gs::testing::small_a_state_path() + "\"");
-    return a;
-  };
-  ASSERT_EQ(gs::testing::run_cli(args(dir / "whole", {})).code, 0);
-  const fs::path out = dir / "killed";
-  const pid_t pid = gs::testing::spawn_cli(args(out, {}));
-  const auto t0 = std::chrono::steady_clock::now();
-  while (!fs::exists(out / "checkpoint.h5") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  kill(pid, SIGKILL);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  ASSERT_FALSE(WIFEXITED(status)) << "the run finished before it was killed";
-  const auto resumed = gs::testing::run_cli(args(out, {"--resume", (out / "checkpoint.h5").string()}));
-  ASSERT_EQ(resumed.code, 0) << resumed.err;
-  EXPECT_EQ(gs::testing::read_text(out / "log.csv"), gs::testing::read_text(dir / "whole" / "log.csv"));
-  const State a = read_state((dir / "whole" / "state.h5").string()).state;
-  const State b = read_state((out / "state.h5").string()).state;
-  ASSERT_EQ(a.particles.size(), b.particles.size());
-  for (std::size_t i = 0; i < a.particles.size(); ++i)
-    for (int k = 0; k < 3; ++k) ASSERT_EQ(a.particles.position[i][k], b.particles.position[i][k]) << "bead " << i;
+  const auto args = gs::testing::small_a_recompression({"stages.0.method=\"cundall\"", "cundall.handover=0"});
+  gs::testing::expect_resumed_after_kill_is_uninterrupted(dir, args);
   fs::remove_all(dir);
 }
 

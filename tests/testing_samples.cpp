@@ -224,4 +224,41 @@ CliOutcome run_cli(const std::vector<std::string>& args, const CliOptions& optio
   return o;
 }
 
+RunArgs small_a_recompression(const std::vector<std::string>& sets) {
+  return [sets](const std::filesystem::path& out, const std::vector<std::string>& extra) {
+    std::vector<std::string> a = {"run", std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml", "--out",
+                                  out.string(), "--backend", "serial", "--quiet"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    for (const char* s : {"--set", "stages.0.pressure=1e5", "output.checkpoint_interval=200", "output.log_interval=100"})
+      a.push_back(s);
+    a.insert(a.end(), sets.begin(), sets.end());
+    a.push_back("sample.from=\"" + small_a_state_path() + "\"");
+    return a;
+  };
+}
+
+void expect_resumed_after_kill_is_uninterrupted(const std::filesystem::path& dir, const RunArgs& args,
+                                                const std::function<void(const std::filesystem::path&)>& at_kill) {
+  namespace fs = std::filesystem;
+  ASSERT_EQ(run_cli(args(dir / "whole", {})).code, 0);
+  const fs::path out = dir / "killed";
+  const pid_t pid = spawn_cli(args(out, {}));
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!fs::exists(out / "checkpoint.h5") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_FALSE(WIFEXITED(status)) << "the run finished before it was killed";
+  if (at_kill) at_kill(out / "checkpoint.h5");
+  const auto resumed = run_cli(args(out, {"--resume", (out / "checkpoint.h5").string()}));
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_EQ(read_text(out / "log.csv"), read_text(dir / "whole" / "log.csv"));
+  const State a = read_state((dir / "whole" / "state.h5").string()).state;
+  const State b = read_state((out / "state.h5").string()).state;
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  for (std::size_t i = 0; i < a.particles.size(); ++i)
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(a.particles.position[i][k], b.particles.position[i][k]) << "bead " << i;
+}
+
 }  // namespace gs::testing

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -82,5 +83,16 @@ std::string read_text(const std::filesystem::path& path);
 // The CLI started in the background (stdout and stderr discarded, `env` entries NAME=VALUE set); the caller
 // waits for it (waitpid) or kills it.
 pid_t spawn_cli(const std::vector<std::string>& args, const std::vector<std::string>& env = {});
+
+// `grainstate run` killed (SIGKILL) as soon as its first checkpoint exists, then resumed with --resume, against
+// the same run left alone: args(out, extra) are the arguments of the run writing to `out` (extra: the resume
+// options). The uninterrupted run writes to dir/whole, the killed one to dir/killed; `at_kill` sees the
+// checkpoint the kill left. Expects the two log.csv files and final positions to be identical.
+using RunArgs = std::function<std::vector<std::string>(const std::filesystem::path&, const std::vector<std::string>&)>;
+void expect_resumed_after_kill_is_uninterrupted(const std::filesystem::path& dir, const RunArgs& args,
+                                                const std::function<void(const std::filesystem::path&)>& at_kill = {});
+// The arguments of a run that recompresses small_a_state() to 1e5 Pa (procedure_A.toml, serial, a checkpoint
+// every 200 steps, a log row every 100), with the scene overrides `sets` (e.g. the stage's method).
+RunArgs small_a_recompression(const std::vector<std::string>& sets);
 
 }  // namespace gs::testing
