@@ -78,7 +78,9 @@ CLI::App* add_run(CLI::App& app, RunArgs& a, int& threads) {
   run->add_option("--set", a.overrides, "override a scene key, e.g. --set sample.particles=1000")->take_all();
   run->add_option("--backend", a.backend, "serial | openmp | cuda | default (overrides numerics.backend)");
   run->add_flag("--quiet,-q", a.quiet, "no progress lines");
-  run->add_option("--threads", threads, "host threads for the OpenMP backend");
+  run->add_option("--threads", threads,
+                  "host threads for the OpenMP backend (default: OMP_NUM_THREADS, else one for a gas of fewer than "
+                  "3000 beads and every usable CPU otherwise)");
   run->add_option("--resume", a.resume,
                   "continue an interrupted run of the same scene from its checkpoint (DIR/checkpoint.h5), bit for bit "
                   "on the same backend and thread count");
@@ -297,6 +299,22 @@ void choose_thread_binding(int threads) {
   }
 }
 
+// The threads of a `run` given neither --threads nor OMP_NUM_THREADS: one for a gas of fewer than
+// kOneThreadBelow beads, whose whole preparation ran faster on one thread than on two on the 2-core machine of
+// docs/performance.md; otherwise 0 (every usable CPU). A scene seeded from a state file, or one that cannot be
+// read (the run then reports why), keeps every CPU.
+constexpr int kOneThreadBelow = 3000;
+int default_run_threads(const RunArgs& a) {
+  const char* env = std::getenv("OMP_NUM_THREADS");
+  if (env && std::atoi(env) > 0) return 0;
+  try {
+    const gs::Scene s = gs::load_scene(a.scene_path, a.overrides);
+    return s.sample.from.empty() && s.sample.particles < kOneThreadBelow ? 1 : 0;
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
 // Kokkos takes its own arguments; we pass only the thread count. Kokkos starts every backend it was built
 // with: a CUDA build needs a usable GPU even for --backend serial. False (and a message) when it cannot start.
 // `kargs` holds the arguments given to Kokkos for as long as it runs.
@@ -322,7 +340,9 @@ int main(int argc, char** argv) {
   CLI::App app{"grainstate: dense sphere packings by DEM (Hertz-Mindlin, periodic stress-controlled cell)"};
   app.require_subcommand(1);
   int threads = 0;
-  app.add_option("--threads", threads, "host threads for the OpenMP backend (default: all cores / OMP_NUM_THREADS)");
+  app.add_option("--threads", threads,
+                 "host threads for the OpenMP backend (default: OMP_NUM_THREADS, else every usable CPU; run: one for a "
+                 "gas of fewer than 3000 beads)");
   RunArgs run_args;
   AnalyzeArgs analyze_args;
   ModuliArgs moduli_args;
@@ -341,6 +361,7 @@ int main(int argc, char** argv) {
   }
   if (campaigns->selected()) return campaigns->execute();
 
+  if (*run && threads == 0) threads = default_run_threads(run_args);
   std::vector<std::string> kargs = {argv[0]};
   std::optional<Kokkos::ScopeGuard> kokkos;
   if (!start_kokkos(kokkos, kargs, threads)) return 1;

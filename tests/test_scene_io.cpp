@@ -2,11 +2,14 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
+#include "campaign/schedule.hpp"
 #include "grainstate/initial.hpp"
 #include "grainstate/io.hpp"
 #include "grainstate/kernels/engine.hpp"
@@ -238,6 +241,27 @@ TEST_F(Cli, CellSqueezedBelowTheInteractionRangeStops) {
   EXPECT_NE(r.err.find("twice the interaction range"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("more particles"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(fs::path(out_) / "state.h5"));
+}
+
+// `grainstate run` without --threads or OMP_NUM_THREADS: one thread for a gas of fewer than 3000 beads, every
+// usable CPU from 3000 on; --threads decides when given. (summary.json's `concurrency`; one step each.)
+TEST_F(Cli, SmallGasRunsOnOneThreadUnlessToldOtherwise) {
+  const auto backends = gs::available_backends();
+  if (std::find(backends.begin(), backends.end(), "openmp") == backends.end()) GTEST_SKIP() << "no OpenMP backend";
+  gs::testing::CliOptions unset;
+  unset.env = {"OMP_NUM_THREADS"};  // empty: not set
+  auto concurrency = [&](const std::vector<std::string>& extra) {
+    std::vector<std::string> args = {"run", scene_, "--out", out_, "--overwrite", "--quiet", "--backend", "openmp"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = run_cli(args, unset);
+    EXPECT_EQ(r.code, 0) << r.err;
+    std::ifstream in(fs::path(out_) / "summary.json");
+    return nlohmann::json::parse(in).at("concurrency").get<int>();
+  };
+  EXPECT_EQ(concurrency({"--set", "stages.0.max_steps=1"}), 1);
+  EXPECT_EQ(concurrency({"--threads", "2", "--set", "stages.0.max_steps=1"}), 2);
+  if (gs::campaign::usable_cpus().size() > 1)
+    EXPECT_GT(concurrency({"--set", "stages.0.max_steps=1", "sample.particles=3000"}), 1);
 }
 
 TEST_F(Cli, UnknownBackend) {
