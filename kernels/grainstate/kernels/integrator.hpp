@@ -81,9 +81,9 @@ KOKKOS_INLINE_FUNCTION Vec3 local_damping_force(const Vec3& f, const Vec3& v, do
   return {one(f.x, v.x), one(f.y, v.y), one(f.z, v.z)};
 }
 
-// One velocity update u -> u + dt/2 g/j + dt d/j with the local damping d of g at u, as in a leapfrog kick whose
-// damping is applied once per step; returns the new u and adds the damping's work, exactly the part of the
-// kinetic-energy change dt d.(u + u_new)/2 that it makes, to `removed` (>= 0).
+// One velocity update u -> u + dt/2 g/j + dt d/j (j: the mass, or the moment of inertia of a spin) with the
+// local damping d of g at u, as in a leapfrog kick whose damping is applied once per step; returns the new u
+// and adds to `removed` the damping's share of the kinetic-energy change, -dt d.(u + u_new)/2.
 KOKKOS_INLINE_FUNCTION Vec3 locally_damped_half_kick(const Vec3& u, const Vec3& g, double inertia, double dt,
                                                      double alpha, double& removed) {
   const Vec3 d = local_damping_force(g, u, alpha);
