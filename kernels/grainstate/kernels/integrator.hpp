@@ -8,13 +8,19 @@
 
 namespace gs {
 
-// Half kick of the angular velocities (frictional engines): omega += dt/2 torque / I, I = 0.4 m r^2.
+// The moment of inertia of bead i, a solid sphere: I = 0.4 m r^2.
+template <class Scalars>
+KOKKOS_INLINE_FUNCTION double sphere_inertia(const Scalars& mass, const Scalars& radius, int i) {
+  return 0.4 * mass(i) * radius(i) * radius(i);
+}
+
+// Half kick of the angular velocities (frictional engines): omega += dt/2 torque / I (sphere_inertia).
 // Returns the new omega.
 template <class Vectors, class Scalars>
 KOKKOS_INLINE_FUNCTION Vec3 spin_half_kick(const Vectors& omega, const typename Vectors::const_type& torque,
                                            const Scalars& mass, const Scalars& radius, int i, double dt,
                                            double& inertia) {
-  inertia = 0.4 * mass(i) * radius(i) * radius(i);
+  inertia = sphere_inertia(mass, radius, i);
   const Vec3 w = load3(omega, i) + (0.5 * dt / inertia) * load3(torque, i);
   store3(omega, i, w);
   return w;
@@ -112,7 +118,7 @@ struct Kick {
       double inertia;
       Vec3 w;
       if (local_damping > 0.0) {
-        inertia = 0.4 * mass(i) * radius(i) * radius(i);
+        inertia = sphere_inertia(mass, radius, i);
         w = locally_damped_half_kick(load3(omega, i), load3(torque, i), inertia, dt, local_damping,
                                      acc.sum[kLocalDampingWork]);
         store3(omega, i, w);
