@@ -251,6 +251,12 @@ bool RunContext::equilibrate(const std::string& stage, const std::array<double, 
   loose.kinetic_tolerance *= factor;
   AgnolinRoux handover(loose, scales.d_mean);
   engine->set_relaxation(switched ? relaxation(method) : Relaxation{});
+  // However this equilibration ends (its goal, its budget, or a SimulationError its caller handles, as a
+  // triaxial level that flows), the next one starts with no handover recorded.
+  struct ForgetHandover {
+    std::int64_t& step;
+    ~ForgetHandover() { step = -1; }
+  } forget{position_.handover_step};
   bool done = false;
   while (!done && engine->report().step < last) {
     if (!switched && (factor == 0 || handover.met(engine->report(), sigma, target))) {
@@ -263,7 +269,6 @@ bool RunContext::equilibrate(const std::string& stage, const std::array<double, 
     done = equilibrium.met(r, sigma, target);
     after_check(stage, r, done);
   }
-  position_.handover_step = -1;
   engine->set_relaxation(Relaxation{});
   return done;
 }
