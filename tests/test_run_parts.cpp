@@ -141,13 +141,12 @@ TEST(ResumePosition, RoundTripsThroughTheCheckpointsForm) {
   p.output.last_vtk = 10000;
   p.output.frames = {{"particles_00000.vtu", "particles_contacts_00000.vtp", 1.5e-3}};
   p.triaxial = gs::run::TriaxialProgress{3, {1e-2, 1.1e-2, 0.9e-2}, nlohmann::json::array({{0.0, 1.0}, {1.0, 1.06}}), 12400};
-  p.handover_step = 12500;
   const gs::RunPosition rp = gs::run::to_run_position(p);
   EXPECT_EQ(rp.stage, 2);
   EXPECT_EQ(rp.stage_first_step, 12345);
   const auto j = nlohmann::json::parse(rp.progress);
   for (const char* key : {"last_log", "last_vtk", "frames", "triaxial_level", "triaxial_l0", "triaxial_rows",
-                          "triaxial_level_first_step", "handover_step"})
+                          "triaxial_level_first_step"})
     EXPECT_TRUE(j.contains(key)) << key;
   const auto q = gs::run::from_run_position(rp);
   EXPECT_EQ(q.stage, 2);
@@ -162,7 +161,6 @@ TEST(ResumePosition, RoundTripsThroughTheCheckpointsForm) {
   EXPECT_EQ(q.triaxial->l0, p.triaxial->l0);
   EXPECT_EQ(q.triaxial->rows, p.triaxial->rows);
   EXPECT_EQ(q.triaxial->level_first_step, 12400);
-  EXPECT_EQ(q.handover_step, 12500);
 }
 
 TEST(ResumePosition, ReadsTheProgressOfExistingCheckpoints) {
@@ -174,7 +172,6 @@ TEST(ResumePosition, ReadsTheProgressOfExistingCheckpoints) {
   ASSERT_EQ(q.output.frames.size(), 1u);
   EXPECT_EQ(q.output.frames[0].particles, "particles_00000.vtu");
   EXPECT_FALSE(q.triaxial.has_value());
-  EXPECT_EQ(q.handover_step, -1) << "no handover recorded";
   const auto empty = gs::run::from_run_position({0, 0, ""});
   EXPECT_EQ(empty.output.last_log, -1) << "no progress recorded: nothing written yet";
   EXPECT_TRUE(empty.output.frames.empty());

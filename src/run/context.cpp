@@ -134,7 +134,6 @@ RunContext::RunContext(const Scene& s, const RunOptions& o, Start start)
   config.time_step = stable_time_step(scene, scales, target, 0.0);
   engine = resuming() ? make_engine(start.checkpoint, config) : make_engine(start.initial, config, start.history);
   first_step = engine->report().step;
-  if (resuming()) position_.handover_step = resume_->handover_step;  // the interrupted equilibration's
   // Output folder only once the input has been validated and the sample built.
   if (writes()) {
     if (options.overwrite) clear_run_outputs(options.out_dir);
@@ -238,31 +237,30 @@ Relaxation RunContext::relaxation(const std::string& method) const {
 bool RunContext::equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last,
                              const std::string& method) {
   equilibrium.reset();
-  // Cundall and FIRE stages: damped dynamics until the handover criterion holds (checked before each advance,
-  // so that a run resumed from a checkpoint switches where the uninterrupted one did; the checkpoint records
-  // the switch), the method from there on.
+  // Cundall and FIRE stages run their method while the handover criterion (every tolerance times the handover
+  // factor) holds and damped dynamics while it does not: the gas is compacted by damped dynamics, the static
+  // packing relaxed by the method, and a packing that starts to rearrange again (its largest force, stresses or
+  // kinetic energy back past the handover tolerances) goes back to damped dynamics until it is static again.
+  // The choice is made before each block of check_interval steps from the engine's report alone, so a run
+  // resumed from a checkpoint chooses as the uninterrupted one did (FIRE's own state is in the checkpoint).
   const bool fire = method == "fire";
   const double factor = fire ? scene.fire.handover : scene.cundall.handover;
-  bool switched = method == "damped" || position_.handover_step >= 0 ||
-                  (fire && engine->fire_state().active);  // a resumed stage continues by its method
+  bool relaxing = fire && engine->fire_state().active;  // a resumed FIRE stage goes on with its FIRE state
   EquilibriumParams loose = scene.equilibrium;
   loose.force_tolerance *= factor;
   loose.stress_tolerance *= factor;
   loose.kinetic_tolerance *= factor;
   AgnolinRoux handover(loose, scales.d_mean);
-  engine->set_relaxation(switched ? relaxation(method) : Relaxation{});
-  // However this equilibration ends (its goal, its budget, or a SimulationError its caller handles, as a
-  // triaxial level that flows), the next one starts with no handover recorded.
-  struct ForgetHandover {
-    std::int64_t& step;
-    ~ForgetHandover() { step = -1; }
-  } forget{position_.handover_step};
+  engine->set_relaxation(relaxing ? relaxation(method) : Relaxation{});
   bool done = false;
   while (!done && engine->report().step < last) {
-    if (!switched && (factor == 0 || handover.met(engine->report(), sigma, target))) {
-      engine->set_relaxation(relaxation(method));
-      switched = true;
-      position_.handover_step = engine->report().step;
+    if (method != "damped") {
+      const bool relax = factor == 0 || handover.met(engine->report(), sigma, target);
+      if (relax != relaxing) {
+        engine->set_relaxation(relax ? relaxation(method) : Relaxation{});
+        relaxing = relax;
+        if (options.progress) print_handover(stage, method, factor, relax ? nullptr : &handover.unmet());
+      }
     }
     const auto& r =
         engine->advance(std::min<std::int64_t>(scene.equilibrium.check_interval, last - engine->report().step));
@@ -278,6 +276,18 @@ void RunContext::write_log_row(const StepReport& r) {
              r.stress[1], r.stress[2], r.stress[3], r.stress[4], r.stress[5], r.length[0], r.length[1], r.length[2],
              r.kinetic_energy, r.elastic_energy, r.dissipated_energy, force_ratio(r), static_cast<double>(r.contacts),
              r.max_overlap_ratio, static_cast<double>(r.rebuilds)});
+}
+
+void RunContext::print_handover(const std::string& stage, const std::string& method, double factor,
+                                const Unmet* lost) {
+  if (!lost) {
+    fmt::print(stderr, "[{}] step {:>9}  handover: {} from here\n", stage, engine->report().step, method);
+    return;
+  }
+  Unmet u = *lost;  // the criteria missed at the handover tolerances, restated in the stopping rule's units
+  for (double* x : {&u.force, &u.torque, &u.stress, &u.kinetic}) *x = *x > 1.0 ? *x * factor : 0.0;
+  fmt::print(stderr, "[{}] step {:>9}  handover criterion lost ({}): damped dynamics until it holds again\n", stage,
+             engine->report().step, u.describe());
 }
 
 void RunContext::print_progress(const std::string& stage, const StepReport& r) {

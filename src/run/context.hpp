@@ -96,6 +96,8 @@ class RunContext {
   RunContext(const Scene& scene, const RunOptions& options, Start start);
   void write_log_row(const StepReport& r);
   void print_progress(const std::string& stage, const StepReport& r);
+  // The switch to `method` (lost == nullptr) or back to damped dynamics, with the handover criteria missed.
+  void print_handover(const std::string& stage, const std::string& method, double factor, const Unmet* lost);
 
   std::optional<ResumePosition> resume_;
   ResumePosition position_;

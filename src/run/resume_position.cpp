@@ -5,7 +5,6 @@ namespace gs::run {
 void to_json(nlohmann::json& j, const ResumePosition& p) {
   j = {{"last_log", p.output.last_log}, {"last_vtk", p.output.last_vtk}, {"frames", nlohmann::json::array()}};
   for (const auto& f : p.output.frames) j["frames"].push_back({f.particles, f.contacts, f.time});
-  if (p.handover_step >= 0) j["handover_step"] = p.handover_step;
   if (p.triaxial) {
     j["triaxial_level"] = p.triaxial->level;
     j["triaxial_l0"] = p.triaxial->l0;
@@ -19,7 +18,6 @@ void from_json(const nlohmann::json& j, ResumePosition& p) {
   p.output.last_vtk = j.at("last_vtk");
   p.output.frames.clear();
   for (const auto& f : j.at("frames")) p.output.frames.push_back({f.at(0), f.at(1), f.at(2)});
-  p.handover_step = j.value("handover_step", std::int64_t{-1});
   p.triaxial.reset();
   if (j.contains("triaxial_level")) {
     TriaxialProgress t;

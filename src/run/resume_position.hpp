@@ -33,13 +33,10 @@ struct ResumePosition {
   std::int64_t stage_first_step = 0;  // step at which that stage began
   OutputMarks output;
   std::optional<TriaxialProgress> triaxial;  // set while a triaxial stage runs
-  // The step at which the equilibration under way handed over from damped dynamics to its method (cundall,
-  // fire); -1: not (yet), or no equilibration under way.
-  std::int64_t handover_step = -1;
 };
 
-// The JSON of run_progress, keys last_log, last_vtk, frames ([particles, contacts, time] each), handover_step
-// once an equilibration has handed over and, for a triaxial stage, triaxial_level, triaxial_l0, triaxial_rows,
+// The JSON of run_progress, keys last_log, last_vtk, frames ([particles, contacts, time] each) and, for a
+// triaxial stage, triaxial_level, triaxial_l0, triaxial_rows,
 // triaxial_level_first_step. `stage` and `stage_first_step` are not in it.
 void to_json(nlohmann::json& j, const ResumePosition& p);
 void from_json(const nlohmann::json& j, ResumePosition& p);
