@@ -251,12 +251,12 @@ std::size_t occurrences(const std::string& text, const std::string& what) {
 }
 
 // The handover is revocable: a jammed 300-bead state recompressed to 10 P is handed over to the local damping
-// once the x1000 criterion holds, goes back to damped dynamics twice when a rearrangement lifts its kinetic
+// once the criterion holds with its tolerances times 1000, goes back to damped dynamics twice when a rearrangement lifts its kinetic
 // energy and then its largest force past the handover tolerances, and is handed over again each time.
 TEST(LocalDampingRun, GoesBackToDampedDynamicsWhileThePackingRearranges) {
   namespace fs = std::filesystem;
   const fs::path dir = gs::testing::fresh_scratch_dir("gs_cundall_revoked");
-  auto args = gs::testing::small_a_recompression({"stages.0.method=\"cundall\""})(dir, {});
+  auto args = gs::testing::small_a_recompression({"stages.0.method=\"cundall\"", "cundall.handover=1000"})(dir, {});
   args.erase(std::find(args.begin(), args.end(), "--quiet"));  // the handovers are progress lines
   const auto run = gs::testing::run_cli(args);
   ASSERT_EQ(run.code, 0) << run.err;
@@ -275,7 +275,8 @@ TEST(LocalDampingRun, ResumedAcrossRevokedHandoversIsTheUninterruptedRun) {
   namespace fs = std::filesystem;
   const fs::path dir = gs::testing::fresh_scratch_dir("gs_cundall_resume_handover");
   const auto args =
-      gs::testing::small_a_recompression({"stages.0.method=\"cundall\"", "output.checkpoint_interval=6000"});
+      gs::testing::small_a_recompression(
+          {"stages.0.method=\"cundall\"", "cundall.handover=1000", "output.checkpoint_interval=6000"});
   gs::testing::expect_resumed_after_kill_is_uninterrupted(dir, args);
   fs::remove_all(dir);
 }

@@ -129,7 +129,7 @@ const Snapshot& small_a_state() {
       }
     }
     auto scene = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml",
-                            {"sample.particles=300", "sample.seed=3"});
+                            {"sample.particles=300", "sample.seed=3", "stages.0.method=\"damped\""});
     RunOptions opt;
     opt.progress = false;
     const auto r = run_scene(scene, opt);

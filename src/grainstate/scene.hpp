@@ -54,19 +54,19 @@ const char* kind_name(StageKind kind);  // "compress", "triaxial", "dilate", "sh
 
 // The [fire] section: FIRE's step schedule (FireParams, engine.hpp) for every stage relaxed by FIRE, and the
 // inertia of the cell coordinates in units of m_mean / N.
-// `handover`: a FIRE stage first runs damped dynamics until the Agnolin-Roux criterion holds with every
-// tolerance times this factor (the gas jammed and carrying its target), then FIRE (0: FIRE from the start).
+// `handover`: a FIRE stage runs damped dynamics until the Agnolin-Roux criterion holds with every tolerance
+// times this factor (the gas jammed and carrying its target), then FIRE while it holds (0: FIRE from the start).
 struct FireSceneParams : FireParams {
   double cell_mass = 1.0;
   double handover = 1000.0;
 };
 
 // The [cundall] section: Cundall's local damping for every stage with method = "cundall". `damping`: alpha in
-// (0, 1); `handover`: such a stage first runs damped dynamics until the Agnolin-Roux criterion holds with every
-// tolerance times this factor, then the local damping (0: from the start), as for FIRE.
+// (0, 1); `handover`: such a stage runs damped dynamics until the Agnolin-Roux criterion holds with every
+// tolerance times this factor, then the local damping while it holds (0: from the start), as for FIRE.
 struct CundallSceneParams {
   double damping = 0.3;
-  double handover = 1000.0;
+  double handover = 100.0;
 };
 
 // How a stress-controlled stage equilibrates: "damped" (velocity Verlet with the contact dashpots), "cundall"
