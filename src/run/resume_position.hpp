@@ -36,8 +36,8 @@ struct ResumePosition {
 };
 
 // The JSON of run_progress, keys last_log, last_vtk, frames ([particles, contacts, time] each) and, for a
-// triaxial stage, triaxial_level, triaxial_l0, triaxial_rows,
-// triaxial_level_first_step. `stage` and `stage_first_step` are not in it.
+// triaxial stage, triaxial_level, triaxial_l0, triaxial_rows, triaxial_level_first_step. `stage` and
+// `stage_first_step` are not in it.
 void to_json(nlohmann::json& j, const ResumePosition& p);
 void from_json(const nlohmann::json& j, ResumePosition& p);
 

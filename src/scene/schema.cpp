@@ -108,7 +108,7 @@ const std::vector<Field<FireSceneParams>>& fire_fields() {
       {"n_delay", &S::n_delay, at_least(0), "steps with F.v > 0 before the step grows"},
       {"cell_mass", &S::cell_mass, positive("units of m_mean / N"), "inertia of each cell coordinate N a ln L"},
       {"handover", &S::handover, non_negative("0: FIRE from the first step"),
-       "damped dynamics while the criterion with every tolerance times this does not hold, FIRE while it does"},
+       "FIRE while the criterion with every tolerance times this holds, damped dynamics otherwise"},
   };
   return f;
 }
@@ -118,7 +118,7 @@ const std::vector<Field<CundallSceneParams>>& cundall_fields() {
   static const std::vector<Field<S>> f = {
       {"damping", &S::damping, in(0, 1, "()"), "Cundall's alpha: -alpha |F_k| sgn(v_k) on every force component"},
       {"handover", &S::handover, non_negative("0: local damping from the first step"),
-       "damped dynamics while the criterion with every tolerance times this does not hold, local damping while it does"},
+       "local damping while the criterion with every tolerance times this holds, damped dynamics otherwise"},
   };
   return f;
 }
