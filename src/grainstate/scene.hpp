@@ -58,7 +58,7 @@ const char* kind_name(StageKind kind);  // "compress", "triaxial", "dilate", "sh
 // times this factor (the gas jammed and carrying its target), then FIRE while it holds (0: FIRE from the start).
 struct FireSceneParams : FireParams {
   double cell_mass = 1.0;
-  double handover = 1000.0;
+  double handover = 100.0;
 };
 
 // The [cundall] section: Cundall's local damping for every stage with method = "cundall". `damping`: alpha in
