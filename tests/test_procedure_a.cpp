@@ -232,18 +232,20 @@ TEST(Triaxial, FrictionlessSampleUnderDeviatoricLoad) {
 }
 
 // A level where a small sample flows until its cell is too short for the interaction range fails like a level
-// without equilibrium: the loading ends in the last equilibrated level instead of stopping the run.
+// without equilibrium: the loading ends in the last equilibrated level instead of stopping the run. (The
+// 60-bead A state made by damped dynamics is one that flows.)
 TEST(Triaxial, ALevelThatSqueezesTheCellEndsTheLoading) {
   gs::RunOptions opt;
   opt.progress = false;
-  const auto a = gs::run_scene(
-      gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml", {"sample.particles=60"}), opt);
+  const auto a = gs::run_scene(gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml",
+                                              {"sample.particles=60", "stages.0.method=\"damped\""}),
+                               opt);
   const fs::path out = gs::testing::fresh_scratch_dir("gs_triaxial_flow");
   gs::write_state((out / "a.h5").string(), a.final, {"", "{}", "A"});
   const auto t = gs::run_scene(
       gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/triaxial_A.toml",
                      {"sample.from=\"" + (out / "a.h5").string() + "\"", "stages.0.max_steps=1",
-                      "stages.1.stress_step=0.1", "stages.1.moduli=false"}),
+                      "stages.0.method=\"damped\"", "stages.1.stress_step=0.1", "stages.1.moduli=false"}),
       opt);
   const auto& st = t.summary["stages"][1];
   ASSERT_TRUE(st.contains("failure")) << st.dump();
