@@ -3,7 +3,6 @@
 // frictional engines, and the stage method in scenes.
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -244,41 +243,37 @@ TEST(LocalDampingRun, KilledMidStageAndResumedIsTheUninterruptedRun) {
   fs::remove_all(dir);
 }
 
-std::size_t occurrences(const std::string& text, const std::string& what) {
-  std::size_t n = 0;
-  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + what.size())) ++n;
-  return n;
-}
-
 // The handover is revocable: a jammed 300-bead state recompressed to 10 P is handed over to the local damping
-// once the criterion holds with its tolerances times 1000, goes back to damped dynamics twice when a rearrangement lifts its kinetic
-// energy and then its largest force past the handover tolerances, and is handed over again each time.
+// once the criterion holds with its tolerances times 1000, goes back to damped dynamics twice when a
+// rearrangement lifts its kinetic energy and then its largest force past the handover tolerances, and is
+// handed over again each time.
 TEST(LocalDampingRun, GoesBackToDampedDynamicsWhileThePackingRearranges) {
-  namespace fs = std::filesystem;
-  const fs::path dir = gs::testing::fresh_scratch_dir("gs_cundall_revoked");
-  auto args = gs::testing::small_a_recompression({"stages.0.method=\"cundall\"", "cundall.handover=1000"})(dir, {});
-  args.erase(std::find(args.begin(), args.end(), "--quiet"));  // the handovers are progress lines
-  const auto run = gs::testing::run_cli(args);
-  ASSERT_EQ(run.code, 0) << run.err;
-  EXPECT_GE(occurrences(run.err, "handover: cundall from here"), 2u) << run.err;
-  EXPECT_GE(occurrences(run.err, "handover criterion lost ("), 1u) << run.err;
-  EXPECT_EQ(occurrences(run.err, "handover: cundall from here"),
-            occurrences(run.err, "handover criterion lost (") + 1)
-      << "a handover after every loss, and the stage ends by local damping: " << run.err;
-  fs::remove_all(dir);
+  const auto dir = gs::testing::fresh_scratch_dir("gs_cundall_revoked");
+  gs::testing::expect_revocable_handover(dir, "cundall");
+  std::filesystem::remove_all(dir);
 }
 
-// Killed at its first checkpoint (6000 steps in: after the first handover, while the local damping acts, a
-// block before the first loss), the resumed run goes back to damped dynamics and is handed over again where the
-// uninterrupted one did.
+// Killed at its first checkpoint (after the first handover, while the local damping acts, no later than the
+// first loss), the resumed run goes back to damped dynamics and is handed over again where the uninterrupted
+// one did.
 TEST(LocalDampingRun, ResumedAcrossRevokedHandoversIsTheUninterruptedRun) {
   namespace fs = std::filesystem;
   const fs::path dir = gs::testing::fresh_scratch_dir("gs_cundall_resume_handover");
-  const auto args =
-      gs::testing::small_a_recompression(
-          {"stages.0.method=\"cundall\"", "cundall.handover=1000", "output.checkpoint_interval=6000"});
+  const auto args = gs::testing::revocable_handover_recompression("cundall");
   gs::testing::expect_resumed_after_kill_is_uninterrupted(dir, args);
   fs::remove_all(dir);
+}
+
+// The shipped procedure-A scenes compress by damped dynamics and relax by local damping at handover 100; the
+// triaxial levels stay damped.
+TEST(LocalDampingScene, ProcedureAScenesRelaxByLocalDamping) {
+  for (const char* name : {"procedure_A.toml", "default.toml", "triaxial_A.toml"}) {
+    const Scene s = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/" + name, {});
+    EXPECT_EQ(*stage_method(s.stages.at(0).params), "cundall") << name;
+    EXPECT_EQ(s.cundall.handover, 100.0) << name;
+  }
+  const Scene t = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/triaxial_A.toml", {});
+  EXPECT_EQ(*stage_method(t.stages.at(1).params), "damped");
 }
 
 }  // namespace

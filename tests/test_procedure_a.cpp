@@ -202,7 +202,7 @@ TEST(Triaxial, FrictionlessSampleUnderDeviatoricLoad) {
   const auto& last = rows.back();
   EXPECT_GT(last[7].get<double>(), 0.0) << "eps3: shortened along 3";
   // widened laterally: the mean of axes 1 and 2 (a 300-bead sample's rearrangements may shorten one of them:
-  // the sample made by this session's kernels ends at eps1 = +0.0004, eps2 = -0.0033)
+  // the sample these kernels make ends at eps1 = +0.0004, eps2 = -0.0033)
   EXPECT_LT(0.5 * (last[5].get<double>() + last[6].get<double>()), 0.0) << "eps1, eps2: widened laterally";
   for (std::size_t k = 1; k < rows.size(); ++k)
     EXPECT_GT(rows[k][13].get<double>(), rows[k - 1][13].get<double>()) << "chi_force grows with the deviator";

@@ -245,17 +245,22 @@ bool RunContext::equilibrate(const std::string& stage, const std::array<double, 
   // resumed from a checkpoint chooses as the uninterrupted one did (FIRE's own state is in the checkpoint).
   const bool fire = method == "fire";
   const double factor = fire ? scene.fire.handover : scene.cundall.handover;
-  bool relaxing = fire && engine->fire_state().active;  // a resumed FIRE stage goes on with its FIRE state
   EquilibriumParams loose = scene.equilibrium;
   loose.force_tolerance *= factor;
   loose.stress_tolerance *= factor;
   loose.kinetic_tolerance *= factor;
   AgnolinRoux handover(loose, scales.d_mean);
+  const auto relaxes = [&] { return factor == 0 || handover.met(engine->report(), sigma, target); };
+  // A resumed FIRE stage goes on with its FIRE state. A resumed Cundall stage takes up the method its first
+  // block runs without a progress line: the interrupted run announced that switch (unless it fell on the very
+  // step of the checkpoint). The trajectory does not depend on this.
+  const bool resumed_here = resuming() && engine->report().step == first_step;
+  bool relaxing = fire ? engine->fire_state().active : method == "cundall" && resumed_here && relaxes();
   engine->set_relaxation(relaxing ? relaxation(method) : Relaxation{});
   bool done = false;
   while (!done && engine->report().step < last) {
     if (method != "damped") {
-      const bool relax = factor == 0 || handover.met(engine->report(), sigma, target);
+      const bool relax = relaxes();
       if (relax != relaxing) {
         engine->set_relaxation(relax ? relaxation(method) : Relaxation{});
         relaxing = relax;
