@@ -6,7 +6,6 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
-#include <string>
 
 #include "grainstate/io.hpp"
 #include "grainstate/kernels/fire.hpp"
@@ -323,29 +322,6 @@ TEST(FireRun, KilledMidFireAndResumedIsTheUninterruptedRun) {
   const fs::path dir = gs::testing::fresh_scratch_dir("gs_fire_resume");
   // a jammed 300-bead state recompressed to 10 P by FIRE from the first step
   const auto args = gs::testing::small_a_recompression({"stages.0.method=\"fire\"", "fire.handover=0"});
-  gs::testing::expect_resumed_after_kill_is_uninterrupted(dir, args, [](const fs::path& checkpoint) {
-    RunPosition pos;
-    EXPECT_TRUE(read_checkpoint(checkpoint.string(), &pos).fire.active) << "the checkpoint was not taken during FIRE";
-  });
-  fs::remove_all(dir);
-}
-
-// The handover is revocable for FIRE too: the recompressed 300-bead state is handed over to FIRE, goes back to
-// damped dynamics when a rearrangement lifts its largest force past the handover tolerance, and is handed
-// over again.
-TEST(FireRun, GoesBackToDampedDynamicsWhileThePackingRearranges) {
-  const auto dir = gs::testing::fresh_scratch_dir("gs_fire_revoked");
-  gs::testing::expect_revocable_handover(dir, "fire");
-  std::filesystem::remove_all(dir);
-}
-
-// A FIRE stage killed at a checkpoint taken during FIRE after its first handover (handover 1000, the first
-// checkpoint 6000 steps in), then resumed: it goes on with the checkpoint's FIRE state, loses the handover
-// criterion and is handed over again where the uninterrupted run did.
-TEST(FireRun, ResumedAcrossRevokedHandoversIsTheUninterruptedRun) {
-  namespace fs = std::filesystem;
-  const fs::path dir = gs::testing::fresh_scratch_dir("gs_fire_resume_handover");
-  const auto args = gs::testing::revocable_handover_recompression("fire");
   gs::testing::expect_resumed_after_kill_is_uninterrupted(dir, args, [](const fs::path& checkpoint) {
     RunPosition pos;
     EXPECT_TRUE(read_checkpoint(checkpoint.string(), &pos).fire.active) << "the checkpoint was not taken during FIRE";

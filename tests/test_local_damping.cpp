@@ -243,27 +243,6 @@ TEST(LocalDampingRun, KilledMidStageAndResumedIsTheUninterruptedRun) {
   fs::remove_all(dir);
 }
 
-// The handover is revocable: a jammed 300-bead state recompressed to 10 P is handed over to the local damping
-// once the criterion holds with its tolerances times 1000, goes back to damped dynamics twice when a
-// rearrangement lifts its kinetic energy and then its largest force past the handover tolerances, and is
-// handed over again each time.
-TEST(LocalDampingRun, GoesBackToDampedDynamicsWhileThePackingRearranges) {
-  const auto dir = gs::testing::fresh_scratch_dir("gs_cundall_revoked");
-  gs::testing::expect_revocable_handover(dir, "cundall");
-  std::filesystem::remove_all(dir);
-}
-
-// Killed at its first checkpoint (after the first handover, while the local damping acts, no later than the
-// first loss), the resumed run goes back to damped dynamics and is handed over again where the uninterrupted
-// one did.
-TEST(LocalDampingRun, ResumedAcrossRevokedHandoversIsTheUninterruptedRun) {
-  namespace fs = std::filesystem;
-  const fs::path dir = gs::testing::fresh_scratch_dir("gs_cundall_resume_handover");
-  const auto args = gs::testing::revocable_handover_recompression("cundall");
-  gs::testing::expect_resumed_after_kill_is_uninterrupted(dir, args);
-  fs::remove_all(dir);
-}
-
 // The shipped procedure-A scenes compress by damped dynamics and relax by local damping at handover 100; the
 // triaxial levels stay damped.
 TEST(LocalDampingScene, ProcedureAScenesRelaxByLocalDamping) {

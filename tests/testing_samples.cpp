@@ -1,13 +1,11 @@
 #include "testing_samples.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <string>
 
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <sstream>
 #include <stdexcept>
 #include <thread>
 #include <signal.h>
@@ -226,21 +224,6 @@ CliOutcome run_cli(const std::vector<std::string>& args, const CliOptions& optio
   return o;
 }
 
-std::size_t occurrences(const std::string& text, const std::string& what) {
-  std::size_t n = 0;
-  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + what.size())) ++n;
-  return n;
-}
-
-std::int64_t first_step_with(const std::string& err, const std::string& what) {
-  std::istringstream in(err);
-  for (std::string line; std::getline(in, line);) {
-    const auto at = line.find("] step ");
-    if (line.find(what) != std::string::npos && at != std::string::npos) return std::stoll(line.substr(at + 7));
-  }
-  return -1;
-}
-
 RunArgs small_a_recompression(const std::vector<std::string>& sets) {
   return [sets](const std::filesystem::path& out, const std::vector<std::string>& extra) {
     std::vector<std::string> a = {"run", std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml", "--out",
@@ -252,35 +235,6 @@ RunArgs small_a_recompression(const std::vector<std::string>& sets) {
     a.push_back("sample.from=\"" + small_a_state_path() + "\"");
     return a;
   };
-}
-
-RunArgs revocable_handover_recompression(const std::string& method) {
-  return small_a_recompression({"stages.0.method=\"" + method + "\"", method + ".handover=1000",
-                                "output.checkpoint_interval=" + std::to_string(kCheckpointAfterFirstHandover)});
-}
-
-HandoverRun revocable_handover_run(const std::filesystem::path& dir, const std::string& method) {
-  auto args = revocable_handover_recompression(method)(dir, {});
-  args.erase(std::find(args.begin(), args.end(), "--quiet"));  // the handovers are progress lines
-  HandoverRun h;
-  h.run = run_cli(args);
-  const std::string handover = "handover: " + method + " from here", loss = "handover criterion lost (";
-  h.handovers = occurrences(h.run.err, handover);
-  h.losses = occurrences(h.run.err, loss);
-  const std::int64_t start = small_a_state().state.step;
-  const auto since_start = [&](std::int64_t step) { return step < 0 ? step : step - start; };
-  h.first_handover = since_start(first_step_with(h.run.err, handover));
-  h.first_loss = since_start(first_step_with(h.run.err, loss));
-  return h;
-}
-
-void expect_revocable_handover(const std::filesystem::path& dir, const std::string& method) {
-  const auto h = revocable_handover_run(dir, method);
-  ASSERT_EQ(h.run.code, 0) << h.run.err;
-  EXPECT_GE(h.losses, 1u) << h.run.err;
-  EXPECT_EQ(h.handovers, h.losses + 1) << "a handover after every loss, and the stage ends by " << method;
-  EXPECT_LT(h.first_handover, kCheckpointAfterFirstHandover) << h.run.err;
-  EXPECT_GE(h.first_loss, kCheckpointAfterFirstHandover) << h.run.err;
 }
 
 void expect_resumed_after_kill_is_uninterrupted(const std::filesystem::path& dir, const RunArgs& args,

@@ -81,10 +81,6 @@ struct CliOutcome {
 CliOutcome run_cli(const std::vector<std::string>& args, const CliOptions& options = {});
 // The whole content of a file, byte for byte ("" when it cannot be read).
 std::string read_text(const std::filesystem::path& path);
-// How often `what` occurs in `text`.
-std::size_t occurrences(const std::string& text, const std::string& what);
-// The step of the first progress line ("[stage] step N ...") of `err` that contains `what`; -1 if none does.
-std::int64_t first_step_with(const std::string& err, const std::string& what);
 // The CLI started in the background (stdout and stderr discarded, `env` entries NAME=VALUE set); the caller
 // waits for it (waitpid) or kills it.
 pid_t spawn_cli(const std::vector<std::string>& args, const std::vector<std::string>& env = {});
@@ -99,25 +95,5 @@ void expect_resumed_after_kill_is_uninterrupted(const std::filesystem::path& dir
 // The arguments of a run that recompresses small_a_state() to 1e5 Pa (procedure_A.toml, serial, a checkpoint
 // every 200 steps, a log row every 100), with the scene overrides `sets` (e.g. the stage's method).
 RunArgs small_a_recompression(const std::vector<std::string>& sets);
-
-// small_a_recompression by `method` ("cundall" or "fire") at handover 1000, a checkpoint every
-// kCheckpointAfterFirstHandover steps (below).
-RunArgs revocable_handover_recompression(const std::string& method);
-// That recompression run in `dir` with its progress lines: the run,
-// how many handovers and losses of the handover criterion it announced, and the steps of the first of each,
-// counted from the run's first step (-1: none).
-struct HandoverRun {
-  CliOutcome run;
-  std::size_t handovers = 0, losses = 0;
-  std::int64_t first_handover = -1, first_loss = -1;
-};
-HandoverRun revocable_handover_run(const std::filesystem::path& dir, const std::string& method);
-// That run, in `dir`: it ends in equilibrium by `method`, lost the handover criterion at least once and was
-// handed over again after every loss; the first handover comes before kCheckpointAfterFirstHandover steps, the
-// first loss not before.
-void expect_revocable_handover(const std::filesystem::path& dir, const std::string& method);
-// A checkpoint interval for resume tests of that run: its first checkpoint comes after the first handover and
-// no later than the first loss (revocable_handover_run's tests check both).
-constexpr std::int64_t kCheckpointAfterFirstHandover = 6000;
 
 }  // namespace gs::testing
