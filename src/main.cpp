@@ -156,9 +156,13 @@ void check_backend(const std::string& name, bool from_scene) {
                                    from_scene ? "numerics.backend" : "--backend", name, list));
 }
 
-int run_command(const RunArgs& a) {
+// The scene is read (after the output folder's check) before Kokkos starts, as it sets the thread count.
+gs::Scene read_run_scene(const RunArgs& a) {
   check_out_dir(a);
-  const gs::Scene scene = gs::load_scene(a.scene_path, a.overrides);
+  return gs::load_scene(a.scene_path, a.overrides);
+}
+
+int run_command(const RunArgs& a, const gs::Scene& scene) {
   check_backend(a.backend.empty() ? scene.numerics.backend : a.backend, a.backend.empty());
   check_out_dir_is_free(a);
   if (!a.resume.empty()) check_resumed_scene(a.resume, scene);
@@ -301,18 +305,12 @@ void choose_thread_binding(int threads) {
 
 // The threads of a `run` given neither --threads nor OMP_NUM_THREADS: one for a gas of fewer than
 // kOneThreadBelow beads, whose whole preparation ran faster on one thread than on two on the 2-core machine of
-// docs/performance.md; otherwise 0 (every usable CPU). A scene seeded from a state file, or one that cannot be
-// read (the run then reports why), keeps every CPU.
+// docs/performance.md; otherwise 0 (every usable CPU). A scene seeded from a state file keeps every CPU.
 constexpr int kOneThreadBelow = 3000;
-int default_run_threads(const RunArgs& a) {
+int default_run_threads(const gs::Scene& s) {
   const char* env = std::getenv("OMP_NUM_THREADS");
   if (env && std::atoi(env) > 0) return 0;
-  try {
-    const gs::Scene s = gs::load_scene(a.scene_path, a.overrides);
-    return s.sample.from.empty() && s.sample.particles < kOneThreadBelow ? 1 : 0;
-  } catch (const std::exception&) {
-    return 0;
-  }
+  return s.sample.from.empty() && s.sample.particles < kOneThreadBelow ? 1 : 0;
 }
 
 // Kokkos takes its own arguments; we pass only the thread count. Kokkos starts every backend it was built
@@ -361,12 +359,15 @@ int main(int argc, char** argv) {
   }
   if (campaigns->selected()) return campaigns->execute();
 
-  if (*run && threads == 0) threads = default_run_threads(run_args);
   std::vector<std::string> kargs = {argv[0]};
   std::optional<Kokkos::ScopeGuard> kokkos;
-  if (!start_kokkos(kokkos, kargs, threads)) return 1;
-
   try {
+    std::optional<gs::Scene> scene;
+    if (*run) {
+      scene = read_run_scene(run_args);
+      if (threads == 0) threads = default_run_threads(*scene);
+    }
+    if (!start_kokkos(kokkos, kargs, threads)) return 1;
     if (*backends) {
       for (const auto& b : gs::available_backends()) std::cout << b << "\n";
       std::cout << gs::build_features().summary() << "\n";  // the CPU and the host fast path's choices
@@ -376,7 +377,7 @@ int main(int argc, char** argv) {
     if (*analyze) return analyze_command(analyze_args);
     if (*export_lammps) return export_command(export_args);
     if (*moduli) return moduli_command(moduli_args);
-    if (*run) return run_command(run_args);
+    if (*run) return run_command(run_args, *scene);
   } catch (const gs::SceneError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 1;
