@@ -216,13 +216,17 @@ TEST_P(FrictionBackend, StressIncludesTangentialForces) {
 namespace {
 
 // Restart identity at the engine level: continuing from a checkpoint gives the uninterrupted trajectory
-// bit for bit, frictionless and frictional, across neighbour rebuilds that happen after the restart.
+// bit for bit, frictionless and frictional, across neighbour rebuilds (and spatial sorts) that happen after
+// the restart.
 GS_BACKEND_SUITE(RestartBackend);
 
 TEST_P(RestartBackend, CheckpointContinuesBitForBit) {
+  for (int sort : {0, 2})  // 2: a resumed engine must sort at the uninterrupted one's builds, not one off
   for (double mu : {0.0, 0.3}) {
+    SCOPED_TRACE("sort_interval " + std::to_string(sort));
     const auto s = squeezed_gas(300, 31);
     auto c = cfg(GetParam(), mu, gs::ContactModel::Auto);
+    c.sort_interval = sort;
     auto a = gs::make_engine(s, c);
     a->advance(250);
     const auto ck = a->checkpoint();
@@ -231,7 +235,7 @@ TEST_P(RestartBackend, CheckpointContinuesBitForBit) {
     EXPECT_EQ(b->report().step, 250);
     b->advance(400);
     const auto sa = a->state(), sb = b->state();
-    EXPECT_GT(a->report().rebuilds, ck.neighbors.builds) << "the test should cross a rebuild";
+    EXPECT_GT(a->report().rebuilds, ck.neighbors.builds + 1) << "the test should cross two rebuilds";
     for (std::size_t i = 0; i < sa.particles.size(); ++i)
       for (int k = 0; k < 3; ++k) {
         ASSERT_EQ(sa.particles.position[i][k], sb.particles.position[i][k]) << "mu " << mu << " particle " << i;
@@ -385,11 +389,15 @@ GS_BACKEND_SUITE(InvarianceBackend);
 TEST_P(InvarianceBackend, TrajectoryIsBitwiseTheSerialOne) {
   // strain rate: the cell is prescribed; stress: the cell follows the reduced stress, so the reductions too
   // must be bitwise the serial ones (each work item's partial value, summed in item order: reducers.hpp)
+  // and with spatial sorting at every list build (the sort's order must not depend on the backend either)
+  for (int sort : {0, 1})
   for (const auto mode : {gs::AxisControl::Mode::StrainRate, gs::AxisControl::Mode::Stress})
     for (double mu : {0.0, 0.3}) {
+      SCOPED_TRACE("sort_interval " + std::to_string(sort));
       const bool stress = mode == gs::AxisControl::Mode::Stress;
       const auto s = squeezed_gas(300, 17);
       auto c = cfg("serial", mu, gs::ContactModel::Auto);
+      c.sort_interval = sort;
       if (!stress)
         for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 20.0};  // compression
       auto reference = gs::make_engine(s, c);

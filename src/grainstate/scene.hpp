@@ -37,7 +37,7 @@ struct NumericsParams {
   double cell_damping = 0.0;        // cell damping, fraction of critical on the affine cell stiffness
   double max_inertia_number = 1e-2; // caps |dL/dt| / L at I sqrt(a P / m)
   double max_overlap = 0.1;         // blow-up: largest h / diameter allowed
-  int sort_interval = 0;            // spatial sort of the particles every this many list builds (0: never)
+  int sort_interval = 10;           // spatial sort of the particles every this many list builds (0: never)
   std::string backend = "default";
 };
 
