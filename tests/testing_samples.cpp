@@ -128,8 +128,10 @@ const Snapshot& small_a_state() {
       } catch (const IoError&) {
       }
     }
+    // method and sorting pinned: the sample must not move with the shipped defaults, as a kept file would not
     auto scene = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml",
-                            {"sample.particles=300", "sample.seed=3", "stages.0.method=\"damped\""});
+                            {"sample.particles=300", "sample.seed=3", "stages.0.method=\"damped\"",
+                             "numerics.sort_interval=0"});
     RunOptions opt;
     opt.progress = false;
     const auto r = run_scene(scene, opt);

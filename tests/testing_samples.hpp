@@ -52,8 +52,8 @@ Snapshot lattice_snapshot(Lattice lattice, int cells, double d, double a, double
 // Every overlapping pair of a state (i < j), with Hertz normal forces and no tangential forces.
 std::vector<Contact> brute_force_contacts(const State& s, double young, double poisson);
 
-// 300 beads, procedure A (frictionless) at 10 kPa by damped dynamics, seed 3: made on first use, kept in the
-// build tree.
+// 300 beads, procedure A (frictionless) at 10 kPa by damped dynamics without spatial sorting, seed 3: made on
+// first use, kept in the build tree.
 const Snapshot& small_a_state();
 std::string small_a_state_path();  // its state file (made if needed)
 
