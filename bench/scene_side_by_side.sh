@@ -10,8 +10,11 @@
 #
 # The trajectories of A and B may differ (e.g. at round-off): compare the throughputs, not the states.
 set -euo pipefail
-scene=scenes/procedure_A.toml steps=150000 threads=2 repeat=3 out=out/side_by_side a="" b=""
+export LC_ALL=C  # printf and awk read and write numbers with a decimal point
+root=$(cd "$(dirname "$0")/.." && pwd)
+scene=$root/scenes/procedure_A.toml steps=150000 threads=2 repeat=3 out=out/side_by_side a="" b=""
 while [ $# -gt 0 ]; do
+  [ $# -ge 2 ] || { echo "scene_side_by_side: $1 needs a value" >&2; exit 1; }
   case "$1" in
     --scene) scene=$2; shift 2 ;;
     --steps) steps=$2; shift 2 ;;
@@ -24,13 +27,16 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ -n "$a" ] && [ -n "$b" ] || { echo "scene_side_by_side: give both settings, --a '...' and --b '...'" >&2; exit 1; }
-root=$(cd "$(dirname "$0")/.." && pwd)
+for k in steps threads repeat; do
+  [[ ${!k} =~ ^[1-9][0-9]*$ ]] || { echo "scene_side_by_side: --$k must be a positive whole number, not '${!k}'" >&2; exit 1; }
+done
 gs=${GRAINSTATE_BIN:-$root/build/bin/grainstate}  # GRAINSTATE_BIN: another build
 [ -x "$gs" ] || { echo "scene_side_by_side: build first (bash tools/setup.sh)" >&2; exit 1; }
 [ -f "$scene" ] || { echo "scene_side_by_side: --scene '$scene' does not exist" >&2; exit 1; }
 mkdir -p "$out"
 
-# the last value of a key in DIR/summary.json (the run's total, after its stages' own)
+# the last value of a key in DIR/summary.json: the run's own, which the writer (keys in alphabetical order)
+# puts after the per-stage values inside "stages"
 total() { sed -n "s/.*\"$2\": *\([0-9.eE+-]*\).*/\1/p" "$1/summary.json" | tail -n 1; }
 declare -A best=([A]=0 [B]=0)
 pairs=""

@@ -166,15 +166,23 @@ TEST_P(FrictionBackend, ZeroFrictionReproducesTheFrictionlessEngine) {
   EXPECT_LT(a->device_bytes(), b->device_bytes());
 }
 
+// (and a sorting engine does not sort at a forced rebuild: no force evaluation follows it to put the forces in
+// the new order)
 TEST_P(FrictionBackend, HistorySurvivesAForcedRebuild) {
+ for (int sort : {0, 1}) {
+  SCOPED_TRACE("sort_interval " + std::to_string(sort));
   const auto s = squeezed_gas(300, 22);
-  auto a = gs::make_engine(s, cfg(GetParam(), 0.3, gs::ContactModel::Auto));
-  auto b = gs::make_engine(s, cfg(GetParam(), 0.3, gs::ContactModel::Auto));
+  auto c = cfg(GetParam(), 0.3, gs::ContactModel::Auto);
+  c.sort_interval = sort;
+  auto a = gs::make_engine(s, c);
+  auto b = gs::make_engine(s, c);
   a->advance(200);
   b->advance(200);
+  ASSERT_GT(a->report().rebuilds, 1) << "a sort would be due";
   const auto before = a->snapshot();
   a->rebuild_neighbors();
   const auto after = a->snapshot();
+  EXPECT_EQ(before.state.particles.id, after.state.particles.id);
   std::map<std::pair<int, int>, gs::Vec3d> ft;
   for (const auto& c : before.contacts) ft[{c.i, c.j}] = c.tangential_force;
   ASSERT_EQ(before.contacts.size(), after.contacts.size());
@@ -189,9 +197,13 @@ TEST_P(FrictionBackend, HistorySurvivesAForcedRebuild) {
   a->advance(200);
   b->advance(200);
   const auto sa = a->state(), sb = b->state();
+  std::map<std::int64_t, std::size_t> in_b;  // a sorting engine's order depends on its rebuilds' steps
+  for (std::size_t i = 0; i < sb.particles.size(); ++i) in_b[sb.particles.id[i]] = i;
   for (std::size_t i = 0; i < sa.particles.size(); ++i)
-    for (int k = 0; k < 3; ++k) ASSERT_NEAR(sa.particles.position[i][k], sb.particles.position[i][k], 1e-15);
+    for (int k = 0; k < 3; ++k)
+      ASSERT_NEAR(sa.particles.position[i][k], sb.particles.position[in_b.at(sa.particles.id[i])][k], 1e-15);
   EXPECT_GT(a->report().sliding_contacts, 0);
+ }
 }
 
 TEST_P(FrictionBackend, StressIncludesTangentialForces) {
@@ -236,6 +248,7 @@ TEST_P(RestartBackend, CheckpointContinuesBitForBit) {
     b->advance(400);
     const auto sa = a->state(), sb = b->state();
     EXPECT_GT(a->report().rebuilds, ck.neighbors.builds + 1) << "the test should cross two rebuilds";
+    EXPECT_EQ(a->report().rebuilds, b->report().rebuilds);
     for (std::size_t i = 0; i < sa.particles.size(); ++i)
       for (int k = 0; k < 3; ++k) {
         ASSERT_EQ(sa.particles.position[i][k], sb.particles.position[i][k]) << "mu " << mu << " particle " << i;

@@ -153,7 +153,8 @@ class EngineImpl final : public Engine {
     return make_law<Law>(m);
   }
 
-  void rebuild_neighbors() override { rebuild(); }
+  // No force evaluation follows a forced rebuild, and a sort does not carry the forces: so no sort here.
+  void rebuild_neighbors() override { rebuild(Sorting::Never); }
 
   const StepReport& advance(std::int64_t n) override {
     // the snapshot diagnostics of the pair loop (energies, extremes, counts) on the last step only
@@ -199,16 +200,17 @@ class EngineImpl final : public Engine {
  public:  // (implementation class; see the namespace comment)
   ListRows<IntView> rows() const { return {neighbors_.offsets, neighbors_.neighbors}; }
 
-  // Builds the list (and, when due, sorts the particles); a frictional engine carries its tangential
-  // history over to the new slots by pair.
-  void rebuild() {
+  // Builds the list (and, when due and allowed, sorts the particles: only where the forces are evaluated
+  // next); a frictional engine carries its tangential history over to the new slots by pair.
+  enum class Sorting { WhenDue, Never };
+  void rebuild(Sorting sorting = Sorting::WhenDue) {
     Kokkos::Timer t;
     if constexpr (kFrictional) {
       ListRows<IntView> old_rows;
       if (neighbors_.builds > 0) old_rows = copy_rows(neighbors_.offsets, neighbors_.neighbors);
       const History old = history_;
       neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
-      const IntView perm = sort_due() ? sort_particles() : IntView();
+      const IntView perm = sorting == Sorting::WhenDue && sort_due() ? sort_particles() : IntView();
       history_ = History::allocate(neighbors_.neighbors.extent(0));
       const int n = particles_.size();
       if (old_rows.offsets.extent(0) > 0) {
@@ -217,7 +219,7 @@ class EngineImpl final : public Engine {
       }
     } else {
       neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
-      if (sort_due()) sort_particles();
+      if (sorting == Sorting::WhenDue && sort_due()) sort_particles();
     }
     size_slot_output();
     neighbor_seconds_ += t.seconds();
