@@ -80,7 +80,7 @@ CLI::App* add_run(CLI::App& app, RunArgs& a, int& threads) {
   run->add_flag("--quiet,-q", a.quiet, "no progress lines");
   run->add_option("--threads", threads,
                   "host threads for the OpenMP backend (default: OMP_NUM_THREADS, else one for a gas of fewer than "
-                  "1500 beads and every usable CPU otherwise)");
+                  "3000 beads and every usable CPU otherwise)");
   run->add_option("--resume", a.resume,
                   "continue an interrupted run of the same scene from its checkpoint (DIR/checkpoint.h5), bit for bit "
                   "on the same backend and thread count");
@@ -304,9 +304,9 @@ void choose_thread_binding(int threads) {
 }
 
 // The threads of a `run` given neither --threads nor OMP_NUM_THREADS: one for a gas of fewer than
-// kOneThreadBelow beads, which ran faster on one thread than on two on the 2-core machine of docs/performance.md
-// (500 beads; 1000 equal, 2000 faster on two, with the particles sorted); otherwise 0 (every usable CPU). A scene seeded from a state file keeps every CPU.
-constexpr int kOneThreadBelow = 1500;
+// kOneThreadBelow beads: on the 2-core machine of docs/performance.md two threads were no faster below 1000
+// beads and 1.3x faster at 2000 when idle, but stall at every launch when the other core is busy; otherwise 0 (every usable CPU). A scene seeded from a state file keeps every CPU.
+constexpr int kOneThreadBelow = 3000;
 int default_run_threads(const gs::Scene& s) {
   const char* env = std::getenv("OMP_NUM_THREADS");
   if (env && std::atoi(env) > 0) return 0;
@@ -340,7 +340,7 @@ int main(int argc, char** argv) {
   int threads = 0;
   app.add_option("--threads", threads,
                  "host threads for the OpenMP backend (default: OMP_NUM_THREADS, else every usable CPU; run: one for a "
-                 "gas of fewer than 1500 beads)");
+                 "gas of fewer than 3000 beads)");
   RunArgs run_args;
   AnalyzeArgs analyze_args;
   ModuliArgs moduli_args;

@@ -243,8 +243,8 @@ TEST_F(Cli, CellSqueezedBelowTheInteractionRangeStops) {
   EXPECT_FALSE(fs::exists(fs::path(out_) / "state.h5"));
 }
 
-// `grainstate run` without --threads or OMP_NUM_THREADS: one thread for a gas of fewer than 1500 beads, every
-// usable CPU from 1500 on; --threads decides when given. (summary.json's `concurrency`; one step each.)
+// `grainstate run` without --threads or OMP_NUM_THREADS: one thread for a gas of fewer than 3000 beads, every
+// usable CPU from 3000 on; --threads decides when given. (summary.json's `concurrency`; one step each.)
 TEST_F(Cli, SmallGasRunsOnOneThreadUnlessToldOtherwise) {
   const auto backends = gs::available_backends();
   if (std::find(backends.begin(), backends.end(), "openmp") == backends.end()) GTEST_SKIP() << "no OpenMP backend";
@@ -259,10 +259,10 @@ TEST_F(Cli, SmallGasRunsOnOneThreadUnlessToldOtherwise) {
     return nlohmann::json::parse(in).at("concurrency").get<int>();
   };
   EXPECT_EQ(concurrency({"--set", "stages.0.max_steps=1"}), 1);
-  EXPECT_EQ(concurrency({"--set", "stages.0.max_steps=1", "sample.particles=1499"}), 1);
+  EXPECT_EQ(concurrency({"--set", "stages.0.max_steps=1", "sample.particles=2999"}), 1);
   EXPECT_EQ(concurrency({"--threads", "2", "--set", "stages.0.max_steps=1"}), 2);
   if (gs::campaign::usable_cpus().size() > 1)
-    EXPECT_GT(concurrency({"--set", "stages.0.max_steps=1", "sample.particles=1500"}), 1);
+    EXPECT_GT(concurrency({"--set", "stages.0.max_steps=1", "sample.particles=3000"}), 1);
 }
 
 TEST_F(Cli, UnknownBackend) {
