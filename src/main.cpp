@@ -305,7 +305,8 @@ void choose_thread_binding(int threads) {
 
 // The threads of a `run` given neither --threads nor OMP_NUM_THREADS: one for a gas of fewer than
 // kOneThreadBelow beads: on the 2-core machine of docs/performance.md two threads were no faster below 1000
-// beads and 1.3x faster at 2000 when idle, but stall at every launch when the other core is busy; otherwise 0 (every usable CPU). A scene seeded from a state file keeps every CPU.
+// beads and 1.3x faster at 2000 when idle, but stall at every launch when the other core is busy; otherwise
+// 0 (every usable CPU). A scene seeded from a state file keeps every CPU.
 constexpr int kOneThreadBelow = 3000;
 int default_run_threads(const gs::Scene& s) {
   const char* env = std::getenv("OMP_NUM_THREADS");
