@@ -639,6 +639,7 @@ void validate_state(const Reader& r, const Snapshot& s) {
   std::vector<std::int64_t> ids = p.id;
   std::sort(ids.begin(), ids.end());
   if (std::adjacent_find(ids.begin(), ids.end()) != ids.end()) r.fail("two particles share an id");
+  if (!ids.empty() && ids.front() < 0) r.fail(fmt::format("particle id {} is negative: ids count from 0", ids.front()));
   for (std::size_t c = 0; c < s.contacts.size(); ++c) {
     const auto& k = s.contacts[c];
     if (k.i == k.j) r.fail(fmt::format("contact {} joins particle {} to itself", c, k.i));

@@ -20,7 +20,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// LAMMPS dump (custom id fx fy fz, sorted by id) -> forces by index.
+// LAMMPS dump (custom id fx fy fz, sorted by id) -> forces by LAMMPS id - 1.
 std::vector<gs::Vec3d> read_dump_forces(const fs::path& path, std::size_t n) {
   std::ifstream in(path);
   std::string line;
@@ -52,6 +52,9 @@ TEST(Lammps, ForcesAgreeOnTheFirstStep) {
   sp.seed = 11;
   gs::State s = gs::testing::squeezed_gas(sp, 0.86);
   for (auto& v : s.particles.velocity) v = {0, 0, 0};
+  // ids in reverse index order: the data file must carry the beads' ids, not their places in memory
+  const std::size_t n = s.particles.size();
+  for (std::size_t i = 0; i < n; ++i) s.particles.id[i] = static_cast<std::int64_t>(n - 1 - i);
   gs::Snapshot snap;
   snap.state = s;
   gs::write_lammps_data((dir / "config.data").string(), snap);
@@ -78,10 +81,11 @@ TEST(Lammps, ForcesAgreeOnTheFirstStep) {
   double fmean = 0;
   for (const auto& f : lmp) fmean += std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) / lmp.size();
   double worst = 0;
-  for (std::size_t i = 0; i < lmp.size(); ++i) {
-    const double mag = std::sqrt(lmp[i][0] * lmp[i][0] + lmp[i][1] * lmp[i][1] + lmp[i][2] * lmp[i][2]);
+  for (std::size_t i = 0; i < ours.force.size(); ++i) {
+    const auto& l = lmp[static_cast<std::size_t>(ours.state.particles.id[i])];  // LAMMPS id = our id + 1
+    const double mag = std::sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
     double diff = 0;
-    for (int a = 0; a < 3; ++a) diff = std::max(diff, std::fabs(ours.force[i][a] - lmp[i][a]));
+    for (int a = 0; a < 3; ++a) diff = std::max(diff, std::fabs(ours.force[i][a] - l[a]));
     worst = std::max(worst, diff / std::max(mag, 1e-3 * fmean));
   }
   std::printf("[ info ] %zu beads, %zu contacts: largest relative force difference %.2e\n", lmp.size(),
@@ -119,7 +123,7 @@ TEST(Lammps, DataFileHoldsTheStateAndRefusesADeformingCell) {
   double d, rho, x, y, z;
   lines >> id >> type >> d >> rho >> x >> y >> z;
   const auto& p = snap.state.particles;
-  EXPECT_EQ(id, 1);
+  EXPECT_EQ(id, p.id[0] + 1);
   EXPECT_NEAR(d, 2 * p.radius[0], 1e-15);
   EXPECT_NEAR(rho * M_PI / 6 * d * d * d, p.mass[0], 1e-12 * p.mass[0]);
   snap.state.cell.rate = {0, 0, 1.0};

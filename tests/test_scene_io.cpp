@@ -143,6 +143,20 @@ TEST(StateFile, RoundTripsAndRejectsTruncation) {
   }
   EXPECT_THROW(gs::read_state(cut), gs::IoError);
   EXPECT_THROW(gs::read_state((dir / "missing.h5").string()), gs::IoError);
+
+  // ids must be unique and non-negative (contact history and exports are keyed by them)
+  for (const std::int64_t bad_id : {std::int64_t{3}, std::int64_t{-1}}) {
+    gs::Snapshot b = gas_snapshot(50);
+    b.state.particles.id[0] = bad_id;
+    const std::string bad = (dir / "bad_id.h5").string();
+    gs::write_state(bad, b, {"[sample]\n", "{}", "compress0"});
+    try {
+      gs::read_state(bad);
+      ADD_FAILURE() << "id " << bad_id << " was accepted";
+    } catch (const gs::IoError& e) {
+      EXPECT_NE(std::string(e.what()).find(bad_id < 0 ? "negative" : "share an id"), std::string::npos) << e.what();
+    }
+  }
   fs::remove_all(dir);
 }
 

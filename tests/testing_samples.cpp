@@ -16,6 +16,7 @@
 #include "grainstate/io.hpp"
 #include "grainstate/run.hpp"
 #include "grainstate/scene.hpp"
+#include "scene/compare.hpp"
 #include "testing_paths.hpp"
 
 namespace gs::testing {
@@ -122,16 +123,20 @@ const Snapshot& small_a_state() {
   static const Snapshot snap = [] {
     const std::string dir = std::string(GRAINSTATE_BINARY_DIR) + "/testdata";
     const std::string path = dir + "/A300_seed3.h5";
-    if (std::filesystem::exists(path)) {
-      try {
-        return read_state(path);
-      } catch (const IoError&) {
-      }
-    }
-    // method and sorting pinned: the sample must not move with the shipped defaults, as a kept file would not
+    // method and sorting pinned: the sample must not move with the shipped defaults
     auto scene = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml",
                             {"sample.particles=300", "sample.seed=3", "stages.0.method=\"damped\"",
                              "numerics.sort_interval=0"});
+    // A kept file is used only if the scene it was made with resolves to this one, key by key (defaults
+    // included): a changed default or a changed procedure_A.toml makes the sample again.
+    if (std::filesystem::exists(path)) {
+      try {
+        StateFileInfo info;
+        auto kept = read_state(path, &info);
+        if (scene_differences(parse_scene(info.scene_toml, path), scene).empty()) return kept;
+      } catch (const std::exception&) {
+      }
+    }
     RunOptions opt;
     opt.progress = false;
     const auto r = run_scene(scene, opt);

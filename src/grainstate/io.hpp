@@ -79,9 +79,10 @@ VtkFrame write_vtk_frame(const std::string& dir, const std::string& stem, int in
                          const analysis::Measurements& m);
 void write_pvd(const std::string& path, const std::vector<VtkFrame>& frames, bool contacts);
 
-// LAMMPS data file (atom_style sphere: id type diameter density x y z; Velocities with angular velocities),
-// atom ids 1..N in index order. Contact history is not part of the format. The cell's strain rate is left
-// out (LAMMPS's box is static); a cell whose affine velocity L_a |rate_a| exceeds every bead's speed is refused.
+// LAMMPS data file (atom_style sphere: id type diameter density x y z; Velocities with angular velocities).
+// A bead's LAMMPS id is its id + 1, so it keeps that id in every export of a run. Contact history is not part
+// of the format. The cell's strain rate is left out (LAMMPS's box is static); a cell whose affine velocity
+// L_a |rate_a| exceeds every bead's speed is refused.
 void write_lammps_data(const std::string& path, const Snapshot& s);
 
 // Atomic text write.
