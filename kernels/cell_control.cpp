@@ -77,4 +77,14 @@ CellMotion fire_cell_move(const CellControl& control, const CellMotion& now, con
   return next;
 }
 
+CellMotion fire_cell_back(const CellControl& control, const CellMotion& now, double back) {
+  CellMotion next;
+  for (int a = 0; a < 3; ++a) {
+    const bool stress = control.axis[a].mode == AxisControl::Mode::Stress;
+    next.rate[a] = stress ? -now.rate[a] : 0.0;
+    next.length[a] = stress ? now.length[a] * std::exp(-back * now.rate[a]) : now.length[a];
+  }
+  return next;
+}
+
 }  // namespace gs

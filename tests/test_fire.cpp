@@ -122,6 +122,13 @@ EngineConfig config_for(const std::string& backend, const std::array<double, 3>&
   return c;
 }
 
+// The same engine with Hertz-Mindlin friction (spins and tangential history).
+EngineConfig frictional(EngineConfig c, double mu = 0.3) {
+  c.model = ContactModel::Frictional;
+  c.material.friction = mu;
+  return c;
+}
+
 Relaxation fire_for(int n) {
   Relaxation r;
   r.method = Relaxation::Method::Fire;
@@ -208,24 +215,31 @@ TEST_P(FireEngine, TriaxialLevelReachesItsThreeTargetStresses) {
 
 TEST_P(FireEngine, GivesTheSerialBits) {
   const std::array<double, 3> sigma{1e5, 1e5, 1e5};
-  auto run = [&](const std::string& backend) {
-    auto e = make_engine(gs::testing::squeezed_gas(120, 11), config_for(backend, sigma, 2e-8));
-    e->set_relaxation(fire_for(120));
-    e->advance(700);
-    return e->state();
-  };
-  const State a = run(GetParam()), b = run("serial");
-  ASSERT_EQ(a.particles.size(), b.particles.size());
-  EXPECT_EQ(a.cell.length, b.cell.length);
-  for (std::size_t i = 0; i < a.particles.size(); ++i) {
-    EXPECT_EQ(a.particles.position[i], b.particles.position[i]) << i;
-    EXPECT_EQ(a.particles.velocity[i], b.particles.velocity[i]) << i;
+  for (const bool with_friction : {false, true}) {
+    auto run = [&](const std::string& backend) {
+      const EngineConfig c = config_for(backend, sigma, 2e-8);
+      auto e = make_engine(gs::testing::squeezed_gas(120, 11), with_friction ? frictional(c) : c);
+      e->set_relaxation(fire_for(120));
+      e->advance(700);
+      EXPECT_GT(e->fire_state().resets, 1) << "the run must cross resets";
+      return e->state();
+    };
+    const State a = run(GetParam()), b = run("serial");
+    ASSERT_EQ(a.particles.size(), b.particles.size());
+    EXPECT_EQ(a.cell.length, b.cell.length);
+    EXPECT_EQ(a.particles.angular_velocity, b.particles.angular_velocity) << "friction " << with_friction;
+    for (std::size_t i = 0; i < a.particles.size(); ++i) {
+      EXPECT_EQ(a.particles.position[i], b.particles.position[i]) << i << ", friction " << with_friction;
+      EXPECT_EQ(a.particles.velocity[i], b.particles.velocity[i]) << i << ", friction " << with_friction;
+    }
   }
 }
 
 TEST_P(FireEngine, RestartFromACheckpointFileContinuesBitForBit) {
   const std::array<double, 3> sigma{1e5, 1e5, 1e5};
-  const EngineConfig c = config_for(GetParam(), sigma, 2e-8);
+  for (const bool with_friction : {false, true}) {
+  const EngineConfig c = with_friction ? frictional(config_for(GetParam(), sigma, 2e-8))
+                                       : config_for(GetParam(), sigma, 2e-8);
   auto e = make_engine(gs::testing::squeezed_gas(100, 13), c);
   e->set_relaxation(fire_for(100));
   e->advance(450);
@@ -243,7 +257,9 @@ TEST_P(FireEngine, RestartFromACheckpointFileContinuesBitForBit) {
   EXPECT_EQ(e->report().dt, resumed->report().dt);
   const State a = e->state(), b = resumed->state();
   EXPECT_EQ(a.cell.length, b.cell.length);
+  EXPECT_EQ(a.particles.angular_velocity, b.particles.angular_velocity) << "friction " << with_friction;
   for (std::size_t i = 0; i < a.particles.size(); ++i) EXPECT_EQ(a.particles.position[i], b.particles.position[i]) << i;
+  }
 }
 
 TEST_P(FireEngine, SwitchingBackToDampedRestoresTheStableStep) {
@@ -257,11 +273,59 @@ TEST_P(FireEngine, SwitchingBackToDampedRestoresTheStableStep) {
   EXPECT_EQ(e->report().dt, 2e-8);
 }
 
-TEST(FireEngineModel, FrictionalEngineRefusesFire) {
-  EngineConfig c = config_for("serial", {1e5, 1e5, 1e5}, 2e-8);
-  c.model = ContactModel::Frictional;
-  auto e = make_engine(gs::testing::squeezed_gas(40, 1), c);
-  EXPECT_THROW(e->set_relaxation(fire_for(40)), std::invalid_argument);
+// A frictional FIRE reset steps the beads back by half a step, then on from rest: the tangential force must
+// follow the displacement the contact point actually made, back step included. Two beads pressed together
+// slide past each other; the first step is a reset (F.v = 0: the normal force is orthogonal to the motion).
+TEST_P(FireEngine, FrictionalHistoryFollowsTheBackStep) {
+  const double d = kDiameter, h = 1e-3 * d, L = 4 * d, u = 1e-3;  // u: m/s, a tangential slip of dt u << h
+  State s;
+  s.cell.length = {L, L, L};
+  s.particles.resize(2);
+  s.particles.angular_velocity.assign(2, {0, 0, 0});
+  for (int i = 0; i < 2; ++i) {
+    s.particles.id[i] = i;
+    s.particles.radius[i] = 0.5 * d;
+    s.particles.mass[i] = bead_mass();
+    s.particles.position[i] = {0.5 * L + (i == 0 ? -0.5 : 0.5) * (d - h), 0.5 * L, 0.5 * L};
+    s.particles.velocity[i] = {0, i == 0 ? u : -u, 0};
+  }
+  EngineConfig c = frictional(config_for(GetParam(), {0, 0, 0}, stable_step(h)), 10.0);  // no sliding
+  for (auto& a : c.cell.axis) a = {AxisControl::Mode::StrainRate, 0.0};
+  auto e = make_engine(s, c);
+  const Snapshot before = e->snapshot();
+  ASSERT_EQ(before.contacts.size(), 1u);
+  e->set_relaxation(fire_for(2));
+  e->advance(1);
+  ASSERT_EQ(e->fire_state().resets, 1) << "the first step must be a reset";
+  const Snapshot after = e->snapshot();
+  ASSERT_EQ(after.contacts.size(), 1u);
+  // the contact point's tangential displacement of j relative to i: the centres' displacements, and the spins
+  // of the step from rest (the back pass reversed spins that were zero)
+  const auto& p0 = before.state.particles;
+  const auto& p1 = after.state.particles;
+  const double dt = e->report().dt;
+  Vec3d n = after.contacts[0].branch, slip{};
+  const double nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+  for (double& x : n) x /= nn;
+  const auto& w0 = p1.angular_velocity[0];
+  const auto& w1 = p1.angular_velocity[1];
+  const Vec3d spin = {0.5 * d * (w0[0] + w1[0]), 0.5 * d * (w0[1] + w1[1]), 0.5 * d * (w0[2] + w1[2])};
+  const Vec3d spin_x_n = {spin[1] * n[2] - spin[2] * n[1], spin[2] * n[0] - spin[0] * n[2],
+                          spin[0] * n[1] - spin[1] * n[0]};
+  for (int a = 0; a < 3; ++a)
+    slip[a] = (p1.position[1][a] - p0.position[1][a]) - (p1.position[0][a] - p0.position[0][a]) - dt * spin_x_n[a];
+  const double sn = slip[0] * n[0] + slip[1] * n[1] + slip[2] * n[2];
+  for (int a = 0; a < 3; ++a) slip[a] -= sn * n[a];
+  // the stored force follows the overlap (Elata-Berryman: K_T ~ sqrt(h) as h decreases), then the slip adds
+  const double h0 = before.contacts[0].overlap, h1 = after.contacts[0].overlap;
+  ASSERT_LT(h1, h0);
+  const double kt = contact::mindlin_stiffness(contact::effective_shear(c.material), std::sqrt(0.25 * d * h1));
+  const double slip_norm = std::sqrt(slip[0] * slip[0] + slip[1] * slip[1] + slip[2] * slip[2]);
+  ASSERT_GT(slip_norm, 0.3 * dt * u) << "the back step must dominate the step";
+  for (int a = 0; a < 3; ++a) {
+    const double expected = std::sqrt(h1 / h0) * before.contacts[0].tangential_force[a] - kt * slip[a];
+    EXPECT_NEAR(after.contacts[0].tangential_force[a], expected, 1e-3 * kt * slip_norm) << "axis " << a;
+  }
 }
 
 // ---- runs ----
@@ -297,7 +361,7 @@ TEST(FireRun, BlowUpStopsTheStageWithADiagnosis) {
   EXPECT_THROW(run_scene(s, opt), RunError);
 }
 
-TEST(FireScene, MethodIsAKnownWordAndFireNeedsAFrictionlessScene) {
+TEST(FireScene, MethodIsAKnownWordAndFireRelaxesFrictionalScenes) {
   EXPECT_NO_THROW(parse_scene(fire_scene(60), "ok"));
   try {
     parse_scene("[[stages]]\ntype = \"compress\"\nmethod = \"newton\"\n", "bad-method");
@@ -307,12 +371,9 @@ TEST(FireScene, MethodIsAKnownWordAndFireNeedsAFrictionlessScene) {
   }
   RunOptions opt;
   opt.progress = false;
-  try {
-    run_scene(parse_scene(fire_scene(60) + "", "fire-friction", {"material.friction=0.3"}), opt);
-    FAIL() << "FIRE ran with friction";
-  } catch (const SceneError& e) {
-    EXPECT_NE(std::string(e.what()).find("stages.0.method"), std::string::npos) << e.what();
-  }
+  opt.backend = "serial";
+  const RunResult r = run_scene(parse_scene(fire_scene(60), "fire-friction", {"material.friction=0.3"}), opt);
+  EXPECT_TRUE(r.equilibrium);
 }
 
 // `grainstate run --resume` through a FIRE stage: a run killed (SIGKILL) after a checkpoint taken while FIRE
@@ -322,6 +383,19 @@ TEST(FireRun, KilledMidFireAndResumedIsTheUninterruptedRun) {
   const fs::path dir = gs::testing::fresh_scratch_dir("gs_fire_resume");
   // a jammed 300-bead state recompressed to 10 P by FIRE from the first step
   const auto args = gs::testing::small_a_recompression({"stages.0.method=\"fire\"", "fire.handover=0"});
+  gs::testing::expect_resumed_after_kill_is_uninterrupted(dir, args, [](const fs::path& checkpoint) {
+    RunPosition pos;
+    EXPECT_TRUE(read_checkpoint(checkpoint.string(), &pos).fire.active) << "the checkpoint was not taken during FIRE";
+  });
+  fs::remove_all(dir);
+}
+
+// The same with friction: the checkpoint holds the FIRE state and the tangential history of a frictional engine.
+TEST(FireRun, KilledMidFrictionalFireAndResumedIsTheUninterruptedRun) {
+  namespace fs = std::filesystem;
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_fire_friction_resume");
+  const auto args = gs::testing::small_a_recompression(
+      {"stages.0.method=\"fire\"", "fire.handover=0", "material.friction=0.3"});
   gs::testing::expect_resumed_after_kill_is_uninterrupted(dir, args, [](const fs::path& checkpoint) {
     RunPosition pos;
     EXPECT_TRUE(read_checkpoint(checkpoint.string(), &pos).fire.active) << "the checkpoint was not taken during FIRE";

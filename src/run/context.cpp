@@ -87,18 +87,6 @@ void check_time_steps(const Scene& scene, const SampleScales& sc) {
           scene.stages[k].name, dt, scene.material.young_modulus, sc.m_min, k, pressure));
   }
 }
-// A stage relaxed by FIRE needs the frictionless engine (no rotations): bad input otherwise, named.
-void check_methods(const Scene& scene, bool frictional) {
-  if (!frictional) return;
-  for (std::size_t k = 0; k < scene.stages.size(); ++k) {
-    const std::string* m = stage_method(scene.stages[k].params);
-    if (m && *m == "fire")
-      throw SceneError(fmt::format(
-          "stages.{}.method = \"fire\" (stage '{}') needs a frictionless scene: FIRE relaxes bead positions and the "
-          "cell, not rotations, and this scene has friction or a shake stage; use method = \"damped\"",
-          k, scene.stages[k].name));
-  }
-}
 }  // namespace
 
 struct RunContext::Start {
@@ -130,7 +118,6 @@ RunContext::RunContext(const Scene& s, const RunOptions& o, Start start)
   config.cell.mass = num.cell_mass_factor * scales.m_total;
   config.cell.damping = num.cell_damping;
   check_time_steps(scene, scales);
-  check_methods(scene, config.model == ContactModel::Frictional);
   config.time_step = stable_time_step(scene, scales, target, 0.0);
   engine = resuming() ? make_engine(start.checkpoint, config) : make_engine(start.initial, config, start.history);
   first_step = engine->report().step;

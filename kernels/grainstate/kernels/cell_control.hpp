@@ -32,5 +32,9 @@ FireSums fire_cell_sums(const CellControl& control, const CellMotion& now, const
 // ln L <- ln L - back rate + dt u / ell.
 CellMotion fire_cell_move(const CellControl& control, const CellMotion& now, const std::array<double, 6>& virial,
                           const FireCell& cell, const FireMove& move);
+// The cell after a back move (fire_back_move): each stress-controlled axis steps back, ln L <- ln L - back
+// rate, its rate reversed (the rate whose affine displacement over `back` is that step); the other axes stay,
+// at rate 0.
+CellMotion fire_cell_back(const CellControl& control, const CellMotion& now, double back);
 
 }  // namespace gs

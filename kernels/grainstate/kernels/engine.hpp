@@ -34,7 +34,8 @@ struct CellControl {
 // How the engine steps: Damped, velocity Verlet with the contact dashpots and the damped cell of
 // CellControl (physical dynamics); Cundall, the same steps with Cundall's local non-viscous damping of every
 // force and torque component (-local_damping |F_k| sgn(v_k)) in place of the contact dashpots; Fire, the FIRE
-// minimiser of the enthalpy (frictionless engines). The work of the local damping counts as dissipated energy.
+// minimiser of the enthalpy (frictional engines: spins are FIRE coordinates, and the tangential history
+// follows every displacement, the back step of a reset included; fire.hpp). The work of the local damping counts as dissipated energy.
 struct Relaxation {
   enum class Method { Damped, Cundall, Fire };
   Method method = Method::Damped;
@@ -68,7 +69,6 @@ class Engine {
   virtual void set_material(const MaterialParams& m) = 0;
   // Switching the method starts it afresh (FIRE: dt = dt_start dt0, alpha = alpha_start, velocities zeroed);
   // the same method with new parameters keeps its state (a resumed stage continues where it stood).
-  // Fire on a frictional engine is refused (std::invalid_argument).
   virtual void set_relaxation(const Relaxation& r) = 0;
   virtual const FireState& fire_state() const = 0;  // inactive: damped dynamics
   virtual void rebuild_neighbors() = 0;  // force a Verlet-list rebuild now (history is carried over)

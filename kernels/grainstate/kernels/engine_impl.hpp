@@ -84,7 +84,6 @@ class EngineImpl final : public Engine {
     report_.finite = true;
     contact_virial_ = ck.contact_virial;
     if (ck.fire.active) {
-      if constexpr (kFrictional) throw std::invalid_argument("a FIRE checkpoint needs the frictionless engine");
       fire_ = ck.fire;
       relaxation_.method = Relaxation::Method::Fire;
       law_ = current_law();
@@ -122,9 +121,7 @@ class EngineImpl final : public Engine {
   const FireState& fire_state() const override { return fire_; }
   void set_relaxation(const Relaxation& r) override {
     const bool fire = r.method == Relaxation::Method::Fire;
-    if constexpr (kFrictional) {
-      if (fire) throw std::invalid_argument("FIRE relaxation needs the frictionless engine (no stage with friction)");
-    } else if (fire) {
+    if (fire) {
       relaxation_ = r;
       if (!fire_.active) {
         fire_ = fire_start(r.fire, report_.dt);
@@ -274,49 +271,79 @@ class EngineImpl final : public Engine {
   }
 
   // One FIRE step (fire.hpp): the controller decides from the sums of the last evaluation, the cell and the
-  // beads move, the forces are evaluated and measured. Frictionless engines only (set_relaxation).
+  // beads move, the forces are evaluated and measured. Frictional engines take a reset in two moves, each
+  // followed by a force evaluation: the back pass (half a step back), then the step from rest, so that the
+  // tangential history sees every displacement the beads and the cell make.
   void fire_step(bool full) {
-    if constexpr (!kFrictional) {
-      const CellMotion now{to_array(cell_.L), to_array(cell_.rate)};
-      const FireParams& params = relaxation_.fire;
-      FireSums sums = fire_beads_;
-      sums += fire_cell_sums(config_.cell, now, contact_virial_, relaxation_.cell);
-      double dt = report_.dt;
-      const FireMove move = fire_decide(params, fire_, sums, dt);
-      report_.dt = dt;
-      const CellMotion next = fire_cell_move(config_.cell, now, contact_virial_, relaxation_.cell, move);
-      const Vec3 Lnew = to_vec3(next.length);
-      const Vec3 scale = {Lnew.x / cell_.L.x, Lnew.y / cell_.L.y, Lnew.z / cell_.L.z};
-      cell_.L = Lnew;
-      cell_.rate = to_vec3(next.rate);
-      const double max_d2 = fire_drift(scale, move);
-      if (!(max_d2 < kNonFiniteDisplacement)) {
-        report_.finite = false;
-        return;
+    const FireParams& params = relaxation_.fire;
+    FireSums sums = fire_beads_;
+    sums += fire_cell_sums(config_.cell, CellMotion{to_array(cell_.L), to_array(cell_.rate)}, contact_virial_,
+                           relaxation_.cell);
+    double dt = report_.dt;
+    FireMove move = fire_decide(params, fire_, sums, dt);
+    report_.dt = dt;
+    if constexpr (kFrictional) {
+      if (move.back > 0) {
+        if (!fire_move(fire_back_move(move.back), fire_cell_back(config_.cell, cell_motion(), move.back), false))
+          return;
+        sums = fire_beads_;
+        sums += fire_cell_sums(config_.cell, cell_motion(), contact_virial_, relaxation_.cell);
+        move = fire_from_rest(fire_, sums, dt);
       }
-      if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
-      if (full) compute_forces<true>();
-      else compute_forces<false>();
-      fire_beads_ = fire_gather_measure();
-      report_.step += 1;
-      report_.time += dt;
     }
+    if (!fire_move(move, fire_cell_move(config_.cell, cell_motion(), contact_virial_, relaxation_.cell, move), full))
+      return;
+    report_.step += 1;
+    report_.time += dt;
+  }
+
+  CellMotion cell_motion() const { return {to_array(cell_.L), to_array(cell_.rate)}; }
+
+  // The beads' part of `m` and the cell's move to `next`, then a force evaluation whose tangential increments
+  // are the move's displacements (step m.dt, or m.back for a back pass); false when a position is not finite.
+  bool fire_move(const FireMove& m, const CellMotion& next, bool full) {
+    const Vec3 Lnew = to_vec3(next.length);
+    const Vec3 scale = {Lnew.x / cell_.L.x, Lnew.y / cell_.L.y, Lnew.z / cell_.L.z};
+    cell_.L = Lnew;
+    cell_.rate = to_vec3(next.rate);
+    const double max_d2 = fire_drift(scale, m);
+    if (!(max_d2 < kNonFiniteDisplacement)) {
+      report_.finite = false;
+      return false;
+    }
+    if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
+    const double step = m.dt > 0 ? m.dt : m.back;
+    if (full) compute_forces<true>(step);
+    else compute_forces<false>(step);
+    fire_beads_ = fire_gather_measure();
+    return true;
   }
 
   double fire_drift(const Vec3& scale, const FireMove& m) {
     double max_d2 = 0;
-    using Drift = Chunked<FireDrift<PRows, VRows, Scalars>, double, kParticleChunk>;
+    using Half = FireDrift<PRows, VRows, Scalars, kFrictional>;
     const int n = particles_.size();
-    const FireDrift<PRows, VRows, Scalars> drift{rows_of<4>(particles_.x), rows_of<4>(particles_.v),
-                                                 rows_of<3>(particles_.f), particles_.mass,
-                                                 rows_of<3>(neighbors_.reduced_at_build()), scale, cell_.L,
-                                                 m.back, m.keep, m.dt, m.mix_v, m.mix_f};
-    reduce_items<Space>("grainstate::fire::drift", Drift::work_items(n), Drift{drift, n}, max_d2, drift_partials_);
+    const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
+    const Half drift{rows_of<4>(particles_.x), rows_of<4>(particles_.v), f, particles_.mass,
+                     rows_of<3>(neighbors_.reduced_at_build()), scale, cell_.L, m.back, m.keep, m.dt, m.mix_v,
+                     m.mix_f, rows_of<3>(particles_.omega), torque, particles_.radius};
+    if constexpr (kScatter) {  // the pair loop adds into f and torque: clear them once used
+      using Drift = Chunked<Fused<Half, ClearSums<VRows, kFrictional>, double>, double, kParticleChunk>;
+      reduce_items<Space>("grainstate::fire::drift", Drift::work_items(n), Drift{{drift, {f, torque}}, n}, max_d2,
+                          drift_partials_);
+    } else {
+      using Drift = Chunked<Half, double, kParticleChunk>;
+      reduce_items<Space>("grainstate::fire::drift", Drift::work_items(n), Drift{drift, n}, max_d2,
+                          drift_partials_);
+    }
     return max_d2 > 0.0 ? max_d2 : 0.0;
   }
 
-  using Measure = FireMeasure<PRows, VRows, Scalars>;
-  Measure fire_measure() const { return {rows_of<4>(particles_.v), rows_of<3>(particles_.f), particles_.mass}; }
+  using Measure = FireMeasure<PRows, VRows, Scalars, kFrictional>;
+  Measure fire_measure() const {
+    return {rows_of<4>(particles_.v), rows_of<3>(particles_.f), particles_.mass, rows_of<3>(particles_.omega),
+            rows_of<3>(particles_.torque), particles_.radius};
+  }
 
   static FireSums bead_sums(const FireStats& stats) {
     FireSums s;
@@ -343,14 +370,21 @@ class EngineImpl final : public Engine {
     FireStats stats;
     const int n = particles_.size();
     const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
-    using Gather = GatherForces<VRows, Scalars, IntView, OutputRows, kFrictional>;
-    using Pass = Chunked<Fused<Gather, Measure, FireStats>, FireStats, kParticleChunk>;
-    reduce_items<Space>("grainstate::fire::gather_measure", Pass::work_items(n),
-                        Pass{{Gather{f, torque, particles_.radius, neighbors_.offsets, neighbors_.in_offsets,
-                                     neighbors_.in_slots, rows_of(output_)},
-                              fire_measure()},
-                             n},
-                        stats, fire_partials_);
+    if constexpr (kScatter) {  // the sums are in f and torque already
+      using Finish = ScaleCouples<VRows, Scalars, kFrictional>;
+      using Pass = Chunked<Fused<Finish, Measure, FireStats>, FireStats, kParticleChunk>;
+      reduce_items<Space>("grainstate::fire::gather_measure", Pass::work_items(n),
+                          Pass{{Finish{torque, particles_.radius}, fire_measure()}, n}, stats, fire_partials_);
+    } else {
+      using Gather = GatherForces<VRows, Scalars, IntView, OutputRows, kFrictional>;
+      using Pass = Chunked<Fused<Gather, Measure, FireStats>, FireStats, kParticleChunk>;
+      reduce_items<Space>("grainstate::fire::gather_measure", Pass::work_items(n),
+                          Pass{{Gather{f, torque, particles_.radius, neighbors_.offsets, neighbors_.in_offsets,
+                                       neighbors_.in_slots, rows_of(output_)},
+                                fire_measure()},
+                               n},
+                          stats, fire_partials_);
+    }
     record_kick(stats);
     return bead_sums(stats);
   }
@@ -379,6 +413,12 @@ class EngineImpl final : public Engine {
 
   template <bool Full>
   void compute_forces() {
+    compute_forces<Full>(report_.dt);
+  }
+
+  // The pair loop; `step` is the time over which the current velocities give the tangential increments.
+  template <bool Full>
+  void compute_forces(double step) {
     PairStats stats;
     {
       const ScopedRegion region("grainstate::contacts");
@@ -388,12 +428,12 @@ class EngineImpl final : public Engine {
                           (slots + kChunk - 1) / kChunk,
                           Kernel{law_, cell_, rows_of<4>(particles_.x), rows_of<4>(particles_.v),
                                  rows_of<3>(particles_.omega), particles_.radius, particles_.mass, neighbors_.owner,
-                                 neighbors_.neighbors, columns_of(history_), sink(), report_.dt, slots},
+                                 neighbors_.neighbors, columns_of(history_), sink(), step, slots},
                           stats, pair_partials_);
       if constexpr (kFrictional) record_friction<Full>(stats);
     }
     for (int k = 0; k < 6; ++k) contact_virial_[k] = stats.sum[kSxx + k];
-    report_.dissipated_energy += stats.sum[kDampingPower] * report_.dt;
+    report_.dissipated_energy += stats.sum[kDampingPower] * step;
     if constexpr (Full) {
       // (the cell damping uses affine_modulus between full evaluations: at most one advance() old)
       report_.elastic_energy = stats.sum[kElastic];

@@ -36,6 +36,13 @@ struct FireMove {
   double mix_f = 0;  // alpha |v'| / |F| (0 when F = 0)
 };
 
+// The mixing of a move whose keep and dt are set: |v'| from the sums, mix_v = 1 - alpha, mix_f = alpha |v'| / |F|.
+inline void fire_mix(const FireState& s, const FireSums& sums, FireMove& m) {
+  const double v2 = m.keep * (sums.velocity2 + 2.0 * m.dt * sums.velocity_force) + m.dt * m.dt * sums.accel2;
+  m.mix_v = 1.0 - s.alpha;
+  m.mix_f = sums.force2 > 0 && v2 > 0 ? s.alpha * std::sqrt(v2 / sums.force2) : 0.0;
+}
+
 // The state a FIRE relaxation starts from under `params` and the stable step dt0.
 inline FireState fire_start(const FireParams& params, double dt0) {
   FireState s;
@@ -76,9 +83,27 @@ inline FireMove fire_decide(const FireParams& p, FireState& s, const FireSums& s
   dt = fire_bounded(p, s, dt);
   ++s.steps;
   m.dt = dt;
-  const double v2 = m.keep * (sums.velocity2 + 2.0 * dt * sums.velocity_force) + dt * dt * sums.accel2;
-  m.mix_v = 1.0 - s.alpha;
-  m.mix_f = sums.force2 > 0 && v2 > 0 ? s.alpha * std::sqrt(v2 / sums.force2) : 0.0;
+  fire_mix(s, sums, m);
+  return m;
+}
+
+// A reset's first half on an engine with tangential history: the back step x <- x - back v alone, the
+// velocities reversed (keep = -1), so that the force evaluation after it, with `back` as its step, adds the
+// back step's displacement to the history.
+inline FireMove fire_back_move(double back) {
+  FireMove m;
+  m.reset = true;
+  m.back = back;
+  m.keep = -1;
+  return m;
+}
+
+// A reset's second half: the step dt from rest (v = 0) with the sums of the evaluation after the back move.
+inline FireMove fire_from_rest(const FireState& s, const FireSums& sums, double dt) {
+  FireMove m;
+  m.keep = 0;
+  m.dt = dt;
+  fire_mix(s, sums, m);
   return m;
 }
 

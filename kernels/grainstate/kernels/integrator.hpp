@@ -145,8 +145,11 @@ struct Kick {
 };
 
 // FIRE (fire.hpp): the bead part of one FireMove, then the affine remap by `scale`; reduces the largest
-// displacement since the last list build like KickDrift. Frictionless engines only (no rotations).
-template <class Padded, class Vectors, class Scalars>
+// displacement since the last list build like KickDrift. Frictional: the spins are FIRE coordinates too, as
+// r omega (velocity), torque / r (force) and I / r^2 (mass), so that every coordinate has the units of a
+// bead's: omega <- keep omega + dt T / I, then omega <- mix_v omega + mix_f T / r^2. No orientation is kept,
+// so the spins have no back step; the tangential history sees the back step through the engine's back pass.
+template <class Padded, class Vectors, class Scalars, bool Frictional>
 struct FireDrift {
   Padded x, v;
   typename Vectors::const_type f;
@@ -154,8 +157,18 @@ struct FireDrift {
   typename Vectors::const_type s_build;
   Vec3 scale, L;
   double back, keep, dt, mix_v, mix_f;  // FireMove
+  Vectors omega;                        // Frictional only
+  typename Vectors::const_type torque;
+  Scalars radius;
 
   KOKKOS_INLINE_FUNCTION void operator()(int i, double& max_d2) const {
+    if constexpr (Frictional) {
+      const double r = radius(i);
+      const Vec3 ti = load3(torque, i);
+      Vec3 wi = keep * load3(omega, i) + (dt / sphere_inertia(mass, radius, i)) * ti;
+      wi = mix_v * wi + (mix_f / (r * r)) * ti;
+      store3(omega, i, wi);
+    }
     const Vec3 fi = load3(f, i);
     Vec3 vi = load3(v, i);
     Vec3 xi = load3(x, i) - back * vi;
@@ -172,15 +185,18 @@ struct FireDrift {
 };
 
 // After a FIRE step's force evaluation: the kick reductions of Kick (kinetic stress, loaded kinetic energy,
-// largest force, finiteness) without changing a velocity, and the bead part of FireSums (fire.hpp).
+// largest force, finiteness; Frictional: rotational energy, largest torque) without changing a velocity, and
+// the bead part of FireSums (fire.hpp), spins in the scaled coordinates of FireDrift.
 enum FireSum { kFirePower = kKickSums, kFireForce2, kFireVelocity2, kFireVelocityForce, kFireAccel2, kFireSums };
 using FireStats = SumMax<kFireSums, kKickMaxes>;
 
-template <class Padded, class Vectors, class Scalars>
+template <class Padded, class Vectors, class Scalars, bool Frictional>
 struct FireMeasure {
   Padded v;
   typename Vectors::const_type f;
   Scalars mass;
+  typename Vectors::const_type omega, torque;  // Frictional only
+  Scalars radius;
 
   KOKKOS_INLINE_FUNCTION void operator()(int i, FireStats& acc) const {
     const double m = mass(i);
@@ -196,6 +212,19 @@ struct FireMeasure {
     acc.sum[kFireVelocity2] += v2;
     acc.sum[kFireVelocityForce] += fv / m;
     acc.sum[kFireAccel2] += f2 / (m * m);
+    if constexpr (Frictional) {
+      const double inertia = sphere_inertia(mass, radius, i), r2 = radius(i) * radius(i);
+      const Vec3 ti = load3(torque, i), wi = load3(omega, i);
+      const double t2 = norm2(ti), w2 = norm2(wi), tw = dot(ti, wi);
+      acc.sum[kRotational] += 0.5 * inertia * w2;
+      if (t2 > acc.max[kTorque2]) acc.max[kTorque2] = t2;
+      if (!(kmath::isfinite(t2) && kmath::isfinite(w2))) acc.max[kNonFinite] = 1.0;
+      acc.sum[kFirePower] += tw;
+      acc.sum[kFireForce2] += t2 / r2;
+      acc.sum[kFireVelocity2] += r2 * w2;
+      acc.sum[kFireVelocityForce] += r2 * tw / inertia;
+      acc.sum[kFireAccel2] += r2 * t2 / (inertia * inertia);
+    }
   }
 };
 
