@@ -1,5 +1,6 @@
 // grainstate command line:
 //   grainstate run SCENE --out DIR [--set KEY=VALUE]... [--backend B] [--threads N] [--resume CKPT] [--overwrite]
+//                        [--stop-after STEP]
 //                  [--quiet]
 //   grainstate analyze STATE.h5 [--friction MU] [--q6-cutoff X] [--q6-bond X] [--q6-bonds N]
 //   grainstate moduli STATE.h5 [--tangential auto|on|off] [--prestress] [--sliding stick|free] [--probe]
@@ -70,6 +71,7 @@ struct RunArgs {
   std::string scene_path, out_dir, backend, resume;
   std::vector<std::string> overrides;
   bool quiet = false, overwrite = false;
+  std::int64_t stop_after = -1;
 };
 CLI::App* add_run(CLI::App& app, RunArgs& a, int& threads) {
   auto* run = app.add_subcommand("run", "run a scene file");
@@ -87,6 +89,10 @@ CLI::App* add_run(CLI::App& app, RunArgs& a, int& threads) {
   run->add_flag("--overwrite", a.overwrite,
                 "--out may hold another run's outputs: they are removed (only the files a run writes) before this "
                 "run writes its own");
+  run->add_option("--stop-after", a.stop_after,
+                  "stop at the first check at or past this step (log.csv's step count) after writing "
+                  "DIR/checkpoint.h5, exit code 4; --resume continues the run bit for bit (a long run in batch jobs)")
+      ->check(CLI::NonNegativeNumber);
   return run;
 }
 // Whether `checkpoint` lies in the folder `dir`.
@@ -172,6 +178,7 @@ int run_command(const RunArgs& a, const gs::Scene& scene) {
   opt.backend = a.backend;
   opt.resume = a.resume;
   opt.overwrite = a.overwrite;
+  opt.stop_after = a.stop_after;
   const auto res = gs::run_scene(scene, opt);
   fmt::print("{}: phi {:.4f}  z* {:.3f}  x0 {:.2f} %  P {:.4g} Pa  equilibrium {}  steps {}  {:.1f} s\n",
              scene.name, res.measurements.solid_fraction, res.measurements.backbone.z_star,
@@ -385,6 +392,9 @@ int main(int argc, char** argv) {
   } catch (const gs::IoError& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 1;
+  } catch (const gs::RunStopped& e) {
+    fmt::print(stderr, "{}\n", e.what());
+    return 4;
   } catch (const gs::RunError& e) {
     fmt::print(stderr, "error: the run stopped: {}\n", e.what());
     return 2;

@@ -1,6 +1,6 @@
 // The revocable handover of Cundall and FIRE stages (RunContext::equilibrate), per method: a stage runs its
-// method while the handover criterion holds and damped dynamics while it does not, and a run resumed across
-// those switches is the uninterrupted run.
+// method while the handover criterion holds and damped dynamics while it does not, and a run stopped
+// (--stop-after) and resumed across those switches is the uninterrupted run.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -16,18 +16,16 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The first checkpoint of the recompression below comes after its first handover and no later than its first
-// loss of the handover criterion, by either method (GoesBackToDampedDynamicsWhileThePackingRearranges checks
-// both).
-constexpr std::int64_t kCheckpointAfterFirstHandover = 6000;
-
-// A jammed 300-bead state recompressed to 10 P by `method` at handover 1000, a checkpoint every
-// kCheckpointAfterFirstHandover steps.
+// A static 300-bead state loaded at once to 100 P by `method` at handover 10 000. At those tolerances (the
+// stresses within 100 % of their target) the criterion holds at the start, so the method takes over at the
+// first step; the load sets the packing moving, which revokes the handover at the first check (its kinetic
+// energy past the handover tolerance); the packing is handed over again once it is static. Five samples of
+// procedure A, both methods, all behave so.
 gs::testing::RunArgs recompression(const std::string& method) {
   return gs::testing::small_a_recompression(
-      {"stages.0.method=\"" + method + "\"", method + ".handover=1000",
-       "output.checkpoint_interval=" + std::to_string(kCheckpointAfterFirstHandover)});
+      {"stages.0.pressure=1e6", "stages.0.method=\"" + method + "\"", method + ".handover=10000"});
 }
+constexpr std::int64_t kFirstCheck = 100;  // equilibrium.check_interval of procedure_A.toml
 
 std::size_t occurrences(const std::string& text, const std::string& what) {
   std::size_t n = 0;
@@ -45,17 +43,20 @@ std::int64_t first_step_with(const std::string& err, const std::string& what) {
   return -1;
 }
 
+// The run of `args` with its progress lines (no --quiet).
+gs::testing::CliOutcome run_with_progress(std::vector<std::string> args) {
+  args.erase(std::find(args.begin(), args.end(), "--quiet"));
+  return gs::testing::run_cli(args);
+}
+
 class Handover : public ::testing::TestWithParam<std::string> {};
 
-// The recompressed state is handed over to the method once the criterion holds with its tolerances times
-// 1000, goes back to damped dynamics when a rearrangement lifts its kinetic energy or its largest force past
-// the handover tolerances, and is handed over again after every loss; the stage ends by the method.
+// The state is handed over to the method at the start, goes back to damped dynamics when the load sets it
+// moving, and is handed over again after every loss; the stage ends by the method.
 TEST_P(Handover, GoesBackToDampedDynamicsWhileThePackingRearranges) {
   const std::string method = GetParam();
   const fs::path dir = gs::testing::fresh_scratch_dir("gs_handover_revoked_" + method);
-  auto args = recompression(method)(dir, {});
-  args.erase(std::find(args.begin(), args.end(), "--quiet"));  // the handovers are progress lines
-  const auto run = gs::testing::run_cli(args);
+  const auto run = run_with_progress(recompression(method)(dir, {}));
   ASSERT_EQ(run.code, 0) << run.err;
   const std::string handover = "handover: " + method + " from here", loss = "handover criterion lost (";
   const std::size_t losses = occurrences(run.err, loss);
@@ -63,22 +64,40 @@ TEST_P(Handover, GoesBackToDampedDynamicsWhileThePackingRearranges) {
   EXPECT_EQ(occurrences(run.err, handover), losses + 1) << "a handover after every loss, and the stage ends by "
                                                          << method << ": " << run.err;
   const std::int64_t start = gs::testing::small_a_state().state.step;
-  EXPECT_LT(first_step_with(run.err, handover) - start, kCheckpointAfterFirstHandover) << run.err;
-  EXPECT_GE(first_step_with(run.err, loss) - start, kCheckpointAfterFirstHandover) << run.err;
+  EXPECT_EQ(first_step_with(run.err, handover), start) << run.err;
+  EXPECT_EQ(first_step_with(run.err, loss), start + kFirstCheck) << run.err;
   fs::remove_all(dir);
 }
 
-// Killed at its first checkpoint (after the first handover, while the method acts, no later than the first
-// loss), the resumed run goes back to damped dynamics and is handed over again where the uninterrupted one
-// did; a resumed FIRE stage goes on with the checkpoint's FIRE state.
+// Stopped at the first check (--stop-after: the method has run one block and holds the packing, the loss of
+// the handover comes next), the resumed run goes back to damped dynamics and is handed over again where the
+// uninterrupted one did, and writes its log and its final state; a resumed FIRE stage goes on with the
+// checkpoint's FIRE state.
 TEST_P(Handover, ResumedAcrossRevokedHandoversIsTheUninterruptedRun) {
   const std::string method = GetParam();
   const fs::path dir = gs::testing::fresh_scratch_dir("gs_handover_resume_" + method);
-  gs::testing::expect_resumed_after_kill_is_uninterrupted(dir, recompression(method), [&](const fs::path& ck) {
-    gs::RunPosition pos;
-    if (method == "fire")
-      EXPECT_TRUE(gs::read_checkpoint(ck.string(), &pos).fire.active) << "the checkpoint was not taken during FIRE";
-  });
+  const auto args = recompression(method);
+  const auto whole = run_with_progress(args(dir / "whole", {}));
+  ASSERT_EQ(whole.code, 0) << whole.err;
+  const std::int64_t stop = gs::testing::small_a_state().state.step + kFirstCheck;
+  ASSERT_GE(first_step_with(whole.err, "handover criterion lost ("), stop) << "the loss must come after the stop";
+  const fs::path part = dir / "part";
+  const auto stopped = gs::testing::run_cli(args(part, {"--stop-after", std::to_string(stop)}));
+  ASSERT_EQ(stopped.code, 4) << stopped.err;
+  EXPECT_NE(stopped.err.find("--resume"), std::string::npos) << stopped.err;
+  EXPECT_FALSE(fs::exists(part / "state.h5")) << "a stopped run writes no final state";
+  gs::RunPosition pos;
+  const auto ck = gs::read_checkpoint((part / "checkpoint.h5").string(), &pos);
+  EXPECT_EQ(ck.state.step, stop);
+  EXPECT_EQ(ck.fire.active, method == "fire") << "the checkpoint must hold the method's state";
+  const auto resumed = gs::testing::run_cli(args(part, {"--resume", (part / "checkpoint.h5").string()}));
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  EXPECT_EQ(gs::testing::read_text(part / "log.csv"), gs::testing::read_text(dir / "whole" / "log.csv"));
+  const gs::State a = gs::read_state((dir / "whole" / "state.h5").string()).state;
+  const gs::State b = gs::read_state((part / "state.h5").string()).state;
+  ASSERT_EQ(a.particles.size(), b.particles.size());
+  for (std::size_t i = 0; i < a.particles.size(); ++i)
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(a.particles.position[i][k], b.particles.position[i][k]) << "bead " << i;
   fs::remove_all(dir);
 }
 

@@ -489,7 +489,9 @@ TEST(HostileInput, ExportLammpsLeavesNoTemporaryFile) {
 TEST(HostileInput, UsageErrorsExitOne) {
   for (const std::vector<std::string>& args :
        std::vector<std::vector<std::string>>{{}, {"bogus"}, {"run"}, {"analyze"}, {"backends", "--nope"},
-                                             {"--threads"}, {"moduli", "x.h5", "--tangential", "maybe"}}) {
+                                             {"--threads"}, {"moduli", "x.h5", "--tangential", "maybe"},
+                                             {"run", "s.toml", "--out", "o", "--stop-after", "-1"},
+                                             {"run", "s.toml", "--out", "o", "--stop-after", "soon"}}) {
     const auto o = cli(args);
     std::string what;
     for (const auto& a : args) what += " " + a;

@@ -16,12 +16,22 @@ struct RunError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A run stopped by RunOptions::stop_after: its checkpoint (out_dir/checkpoint.h5) holds it at `step`, and
+// --resume continues it as if it had not stopped. No state.h5 or summary is written.
+struct RunStopped : std::runtime_error {
+  RunStopped(const std::string& what, std::int64_t at) : std::runtime_error(what), step(at) {}
+  std::int64_t step;
+};
+
 struct RunOptions {
   std::string out_dir;         // empty: write nothing (tests)
   bool progress = true;        // progress lines on stderr
   std::string backend;         // overrides numerics.backend when set
   std::string resume;          // a checkpoint to continue from (an interrupted run of the same scene)
   bool overwrite = false;      // remove another run's outputs from out_dir (run/output_folder.hpp) first
+  // >= 0: at the first check at or past this step (the run's step count, log.csv's first column) a checkpoint
+  // is written and the run stops (RunStopped); needs out_dir.
+  std::int64_t stop_after = -1;
 };
 
 struct StageResult {

@@ -134,6 +134,8 @@ RunContext::RunContext(const Scene& s, const RunOptions& o, Start start)
 }
 
 RunContext::Start RunContext::load_start(const Scene& scene, const RunOptions& opt) {
+  if (opt.stop_after >= 0 && opt.out_dir.empty())
+    throw std::invalid_argument("RunOptions::stop_after needs an output folder for its checkpoint");
   RunContext::Start s;
   if (!opt.resume.empty()) {
     RunPosition pos;
@@ -203,7 +205,15 @@ void RunContext::after_check(const std::string& stage, const StepReport& r, bool
   }
   // Not at the check that ends an equilibration: the stage records that level or pressure after this, and a
   // checkpoint taken here would resume into the same equilibration again.
-  if (!done && schedule_->checkpoint_due(r.step)) write_checkpoint();
+  if (done) return;
+  if (options.stop_after >= 0 && r.step >= options.stop_after) {
+    write_checkpoint();
+    throw RunStopped(fmt::format("stopped at step {} (--stop-after {}): {}/checkpoint.h5 holds the run; continue it "
+                                 "with --resume {}/checkpoint.h5",
+                                 r.step, options.stop_after, options.out_dir, options.out_dir),
+                     r.step);
+  }
+  if (schedule_->checkpoint_due(r.step)) write_checkpoint();
 }
 
 Relaxation RunContext::relaxation(const std::string& method) const {

@@ -368,23 +368,7 @@ class EngineImpl final : public Engine {
   // The gather of the slots' forces fused with FireMeasure; records the report's kick quantities.
   FireSums fire_gather_measure() {
     FireStats stats;
-    const int n = particles_.size();
-    const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
-    if constexpr (kScatter) {  // the sums are in f and torque already
-      using Finish = ScaleCouples<VRows, Scalars, kFrictional>;
-      using Pass = Chunked<Fused<Finish, Measure, FireStats>, FireStats, kParticleChunk>;
-      reduce_items<Space>("grainstate::fire::gather_measure", Pass::work_items(n),
-                          Pass{{Finish{torque, particles_.radius}, fire_measure()}, n}, stats, fire_partials_);
-    } else {
-      using Gather = GatherForces<VRows, Scalars, IntView, OutputRows, kFrictional>;
-      using Pass = Chunked<Fused<Gather, Measure, FireStats>, FireStats, kParticleChunk>;
-      reduce_items<Space>("grainstate::fire::gather_measure", Pass::work_items(n),
-                          Pass{{Gather{f, torque, particles_.radius, neighbors_.offsets, neighbors_.in_offsets,
-                                       neighbors_.in_slots, rows_of(output_)},
-                                fire_measure()},
-                               n},
-                          stats, fire_partials_);
-    }
+    gather_then("grainstate::fire::gather_measure", fire_measure(), stats, fire_partials_);
     record_kick(stats);
     return bead_sums(stats);
   }
@@ -462,31 +446,39 @@ class EngineImpl final : public Engine {
     else return rows_of(output_);
   }
 
+  // One pass per particle: its net force and torque from the pair loop's output (the slot rows, or, scattered,
+  // the sums already in f and torque), then `then`, reducing into `stats`.
+  template <class Then, class Stats>
+  void gather_then(const char* name, const Then& then, Stats& stats, PartialValues<Stats>& partials) {
+    const int n = particles_.size();
+    const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
+    if constexpr (kScatter) {
+      using Finish = ScaleCouples<VRows, Scalars, kFrictional>;
+      using Pass = Chunked<Fused<Finish, Then, Stats>, Stats, kParticleChunk>;
+      reduce_items<Space>(name, Pass::work_items(n), Pass{{Finish{torque, particles_.radius}, then}, n}, stats,
+                          partials);
+    } else {
+      using Gather = GatherForces<VRows, Scalars, IntView, OutputRows, kFrictional>;
+      using Pass = Chunked<Fused<Gather, Then, Stats>, Stats, kParticleChunk>;
+      reduce_items<Space>(name, Pass::work_items(n),
+                          Pass{{Gather{f, torque, particles_.radius, neighbors_.offsets, neighbors_.in_offsets,
+                                       neighbors_.in_slots, rows_of(output_)},
+                                then},
+                               n},
+                          stats, partials);
+    }
+  }
+
   // The particles' net forces (and torques), the second half kick by dt, and the report's stress, energies
   // and extremes.
   void kick(double dt) {
     KickStats stats;
     using Half = Kick<PRows, VRows, Scalars, kFrictional>;
-    const int n = particles_.size();
     const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
     const double local = relaxation_.method == Relaxation::Method::Cundall ? relaxation_.local_damping : 0.0;
     const Half half{rows_of<4>(particles_.v), f, particles_.mass, dt, rows_of<3>(particles_.omega), torque,
                     particles_.radius, local};
-    if constexpr (kScatter) {  // the sums are in f and torque already
-      using Finish = ScaleCouples<VRows, Scalars, kFrictional>;
-      using Pass = Chunked<Fused<Finish, Half, KickStats>, KickStats, kParticleChunk>;
-      reduce_items<Space>("grainstate::integrate::gather_kick", Pass::work_items(n),
-                          Pass{{Finish{torque, particles_.radius}, half}, n}, stats, kick_partials_);
-    } else {
-      using Gather = GatherForces<VRows, Scalars, IntView, OutputRows, kFrictional>;
-      using Pass = Chunked<Fused<Gather, Half, KickStats>, KickStats, kParticleChunk>;
-      reduce_items<Space>("grainstate::integrate::gather_kick", Pass::work_items(n),
-                          Pass{{Gather{f, torque, particles_.radius, neighbors_.offsets, neighbors_.in_offsets,
-                                       neighbors_.in_slots, rows_of(output_)},
-                                half},
-                               n},
-                          stats, kick_partials_);
-    }
+    gather_then("grainstate::integrate::gather_kick", half, stats, kick_partials_);
     record_kick(stats);
     report_.dissipated_energy += stats.sum[kLocalDampingWork];
   }
