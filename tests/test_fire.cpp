@@ -376,6 +376,16 @@ TEST(FireScene, MethodIsAKnownWordAndFireRelaxesFrictionalScenes) {
   EXPECT_TRUE(r.equilibrium);
 }
 
+// Procedure D relaxes by FIRE behind the damped handover at 100 (five seeds at 1000 and 4000 beads: the
+// damped runs' Phi, docs/relaxation.md); its sweep stays damped.
+TEST(FireScene, ProcedureDRelaxesByFire) {
+  const Scene d = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_D.toml", {});
+  EXPECT_EQ(*stage_method(d.stages.at(0).params), "fire");
+  EXPECT_EQ(d.fire.handover, 100.0);
+  const Scene sweep = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/sweep_D.toml", {});
+  for (const auto& st : sweep.stages) EXPECT_EQ(*stage_method(st.params), "damped") << st.name;
+}
+
 // `grainstate run --resume` through a FIRE stage: a run killed (SIGKILL) after a checkpoint taken while FIRE
 // was active, then resumed, writes the log and the final state of the run that was not interrupted.
 TEST(FireRun, KilledMidFireAndResumedIsTheUninterruptedRun) {
