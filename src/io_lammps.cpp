@@ -39,8 +39,8 @@ void write_lammps_data(const std::string& path, const Snapshot& s) {
   for (std::size_t i = 0; i < p.size(); ++i) {
     const auto& v = p.velocity[i];
     const Vec3d w = p.angular_velocity.size() == p.size() ? p.angular_velocity[i] : Vec3d{0, 0, 0};
-    out += fmt::format("{} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g}\n", p.id[i] + 1, v[0], v[1], v[2], w[0], w[1],
-                       w[2]);
+    out += fmt::format("{} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g} {:.17g}\n", p.id[i] + 1, v[0], v[1], v[2], w[0],
+                       w[1], w[2]);
   }
   write_text_file(path, out);
 }

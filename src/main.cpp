@@ -7,8 +7,8 @@
 //   grainstate export-lammps STATE.h5 OUT.data
 //   grainstate backends
 //   grainstate campaign CAMPAIGN.toml --out DIR [--jobs J] [--threads T] / grainstate report DIR (docs/campaign.md)
-// Exit codes: 0 success, 1 bad input (scene, options, files; a usage error too), 2 the run failed (blow-up, a cell squeezed below
-// twice the interaction range), 3 internal error.
+// Exit codes: 0 success, 1 bad input (scene, options, files; a usage error too), 2 the run failed (blow-up, a cell
+// squeezed below twice the interaction range), 3 internal error, 4 stopped by run --stop-after (resumable).
 #include <CLI/CLI.hpp>
 #include <Kokkos_Core.hpp>
 #include <fmt/format.h>

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "grainstate/io.hpp"
+#include "grainstate/kernels/cell_control.hpp"
 #include "grainstate/kernels/fire.hpp"
 #include "grainstate/run.hpp"
 #include "grainstate/scene.hpp"
@@ -238,27 +239,30 @@ TEST_P(FireEngine, GivesTheSerialBits) {
 TEST_P(FireEngine, RestartFromACheckpointFileContinuesBitForBit) {
   const std::array<double, 3> sigma{1e5, 1e5, 1e5};
   for (const bool with_friction : {false, true}) {
-  const EngineConfig c = with_friction ? frictional(config_for(GetParam(), sigma, 2e-8))
-                                       : config_for(GetParam(), sigma, 2e-8);
-  auto e = make_engine(gs::testing::squeezed_gas(100, 13), c);
-  e->set_relaxation(fire_for(100));
-  e->advance(450);
-  const auto path = gs::testing::scratch_path("fire_checkpoint.h5");
-  write_checkpoint(path.string(), e->checkpoint(), e->snapshot(), {"", "{}", "fire"}, RunPosition{});
-  RunPosition pos;
-  auto resumed = make_engine(read_checkpoint(path.string(), &pos), c);
-  std::filesystem::remove(path);
-  ASSERT_TRUE(resumed->fire_state().active);
-  resumed->set_relaxation(fire_for(100));  // what a resumed stage does: the same method keeps its state
-  e->advance(550);
-  resumed->advance(550);
-  EXPECT_EQ(e->fire_state().alpha, resumed->fire_state().alpha);
-  EXPECT_EQ(e->fire_state().resets, resumed->fire_state().resets);
-  EXPECT_EQ(e->report().dt, resumed->report().dt);
-  const State a = e->state(), b = resumed->state();
-  EXPECT_EQ(a.cell.length, b.cell.length);
-  EXPECT_EQ(a.particles.angular_velocity, b.particles.angular_velocity) << "friction " << with_friction;
-  for (std::size_t i = 0; i < a.particles.size(); ++i) EXPECT_EQ(a.particles.position[i], b.particles.position[i]) << i;
+    const EngineConfig plain = config_for(GetParam(), sigma, 2e-8);
+    const EngineConfig c = with_friction ? frictional(plain) : plain;
+    auto e = make_engine(gs::testing::squeezed_gas(100, 13), c);
+    e->set_relaxation(fire_for(100));
+    e->advance(450);
+    const auto path = gs::testing::scratch_path("fire_checkpoint.h5");
+    write_checkpoint(path.string(), e->checkpoint(), e->snapshot(), {"", "{}", "fire"}, RunPosition{});
+    RunPosition pos;
+    auto resumed = make_engine(read_checkpoint(path.string(), &pos), c);
+    std::filesystem::remove(path);
+    ASSERT_TRUE(resumed->fire_state().active);
+    resumed->set_relaxation(fire_for(100));  // what a resumed stage does: the same method keeps its state
+    const auto resets_at_checkpoint = e->fire_state().resets;
+    e->advance(550);
+    resumed->advance(550);
+    EXPECT_GT(e->fire_state().resets, resets_at_checkpoint) << "the continuation must cross a reset";
+    EXPECT_EQ(e->fire_state().alpha, resumed->fire_state().alpha);
+    EXPECT_EQ(e->fire_state().resets, resumed->fire_state().resets);
+    EXPECT_EQ(e->report().dt, resumed->report().dt);
+    const State a = e->state(), b = resumed->state();
+    EXPECT_EQ(a.cell.length, b.cell.length);
+    EXPECT_EQ(a.particles.angular_velocity, b.particles.angular_velocity) << "friction " << with_friction;
+    for (std::size_t i = 0; i < a.particles.size(); ++i)
+      EXPECT_EQ(a.particles.position[i], b.particles.position[i]) << i << ", friction " << with_friction;
   }
 }
 
@@ -275,57 +279,108 @@ TEST_P(FireEngine, SwitchingBackToDampedRestoresTheStableStep) {
 
 // A frictional FIRE reset steps the beads back by half a step, then on from rest: the tangential force must
 // follow the displacement the contact point actually made, back step included. Two beads pressed together
-// slide past each other; the first step is a reset (F.v = 0: the normal force is orthogonal to the motion).
+// (mu 10: the contact sticks) move past each other, by their centres or by their spins; the first step is a
+// reset (F.v < 0: the force the constructor's evaluation stored opposes the motion).
 TEST_P(FireEngine, FrictionalHistoryFollowsTheBackStep) {
   const double d = kDiameter, h = 1e-3 * d, L = 4 * d, u = 1e-3;  // u: m/s, a tangential slip of dt u << h
-  State s;
-  s.cell.length = {L, L, L};
-  s.particles.resize(2);
-  s.particles.angular_velocity.assign(2, {0, 0, 0});
-  for (int i = 0; i < 2; ++i) {
-    s.particles.id[i] = i;
-    s.particles.radius[i] = 0.5 * d;
-    s.particles.mass[i] = bead_mass();
-    s.particles.position[i] = {0.5 * L + (i == 0 ? -0.5 : 0.5) * (d - h), 0.5 * L, 0.5 * L};
-    s.particles.velocity[i] = {0, i == 0 ? u : -u, 0};
+  for (const bool by_spin : {false, true}) {
+    State s;
+    s.cell.length = {L, L, L};
+    s.particles.resize(2);
+    s.particles.angular_velocity.assign(2, {0, 0, by_spin ? 2 * u / d : 0.0});
+    for (int i = 0; i < 2; ++i) {
+      s.particles.id[i] = i;
+      s.particles.radius[i] = 0.5 * d;
+      s.particles.mass[i] = bead_mass();
+      s.particles.position[i] = {0.5 * L + (i == 0 ? -0.5 : 0.5) * (d - h), 0.5 * L, 0.5 * L};
+      s.particles.velocity[i] = {0, by_spin ? 0.0 : (i == 0 ? u : -u), 0};
+    }
+    EngineConfig c = frictional(config_for(GetParam(), {0, 0, 0}, stable_step(h)), 10.0);
+    for (auto& a : c.cell.axis) a = {AxisControl::Mode::StrainRate, 0.0};
+    auto e = make_engine(s, c);
+    const Snapshot before = e->snapshot();
+    ASSERT_EQ(before.contacts.size(), 1u);
+    e->set_relaxation(fire_for(2));
+    e->advance(1);
+    ASSERT_EQ(e->fire_state().resets, 1) << "the first step must be a reset";
+    const Snapshot after = e->snapshot();
+    ASSERT_EQ(after.contacts.size(), 1u);
+    // the contact point's tangential displacement of j relative to i: the centres' displacements, the spins
+    // reversed for the back step (dt / 2), the spins of the step from rest (dt)
+    const auto& p0 = before.state.particles;
+    const auto& p1 = after.state.particles;
+    const double dt = e->report().dt;
+    Vec3d n = after.contacts[0].branch, slip{};
+    const double nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (double& x : n) x /= nn;
+    auto spin_x_n = [&](const ParticleData& p) {
+      const auto& wi = p.angular_velocity[0];
+      const auto& wj = p.angular_velocity[1];
+      const Vec3d w = {0.5 * d * (wi[0] + wj[0]), 0.5 * d * (wi[1] + wj[1]), 0.5 * d * (wi[2] + wj[2])};
+      return Vec3d{w[1] * n[2] - w[2] * n[1], w[2] * n[0] - w[0] * n[2], w[0] * n[1] - w[1] * n[0]};
+    };
+    const Vec3d back = spin_x_n(p0), on = spin_x_n(p1);
+    for (int a = 0; a < 3; ++a)
+      slip[a] = (p1.position[1][a] - p0.position[1][a]) - (p1.position[0][a] - p0.position[0][a]) +
+                0.5 * dt * back[a] - dt * on[a];
+    const double sn = slip[0] * n[0] + slip[1] * n[1] + slip[2] * n[2];
+    for (int a = 0; a < 3; ++a) slip[a] -= sn * n[a];
+    // the stored force follows the overlap (Elata-Berryman: K_T ~ sqrt(h) as h decreases), then the slip adds
+    const double h0 = before.contacts[0].overlap, h1 = after.contacts[0].overlap;
+    ASSERT_LT(h1, h0);
+    const double kt = contact::mindlin_stiffness(contact::effective_shear(c.material), std::sqrt(0.25 * d * h1));
+    const double slip_norm = std::sqrt(slip[0] * slip[0] + slip[1] * slip[1] + slip[2] * slip[2]);
+    ASSERT_GT(slip_norm, 0.3 * dt * u) << "the back step must dominate the step";
+    for (int a = 0; a < 3; ++a) {
+      const double expected = std::sqrt(h1 / h0) * before.contacts[0].tangential_force[a] - kt * slip[a];
+      EXPECT_NEAR(after.contacts[0].tangential_force[a], expected, 1e-3 * kt * slip_norm)
+          << "axis " << a << (by_spin ? ", by spins" : ", by centres");
+    }
   }
-  EngineConfig c = frictional(config_for(GetParam(), {0, 0, 0}, stable_step(h)), 10.0);  // no sliding
-  for (auto& a : c.cell.axis) a = {AxisControl::Mode::StrainRate, 0.0};
-  auto e = make_engine(s, c);
-  const Snapshot before = e->snapshot();
-  ASSERT_EQ(before.contacts.size(), 1u);
-  e->set_relaxation(fire_for(2));
-  e->advance(1);
-  ASSERT_EQ(e->fire_state().resets, 1) << "the first step must be a reset";
-  const Snapshot after = e->snapshot();
-  ASSERT_EQ(after.contacts.size(), 1u);
-  // the contact point's tangential displacement of j relative to i: the centres' displacements, and the spins
-  // of the step from rest (the back pass reversed spins that were zero)
-  const auto& p0 = before.state.particles;
-  const auto& p1 = after.state.particles;
-  const double dt = e->report().dt;
-  Vec3d n = after.contacts[0].branch, slip{};
-  const double nn = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-  for (double& x : n) x /= nn;
-  const auto& w0 = p1.angular_velocity[0];
-  const auto& w1 = p1.angular_velocity[1];
-  const Vec3d spin = {0.5 * d * (w0[0] + w1[0]), 0.5 * d * (w0[1] + w1[1]), 0.5 * d * (w0[2] + w1[2])};
-  const Vec3d spin_x_n = {spin[1] * n[2] - spin[2] * n[1], spin[2] * n[0] - spin[0] * n[2],
-                          spin[0] * n[1] - spin[1] * n[0]};
-  for (int a = 0; a < 3; ++a)
-    slip[a] = (p1.position[1][a] - p0.position[1][a]) - (p1.position[0][a] - p0.position[0][a]) - dt * spin_x_n[a];
-  const double sn = slip[0] * n[0] + slip[1] * n[1] + slip[2] * n[2];
-  for (int a = 0; a < 3; ++a) slip[a] -= sn * n[a];
-  // the stored force follows the overlap (Elata-Berryman: K_T ~ sqrt(h) as h decreases), then the slip adds
-  const double h0 = before.contacts[0].overlap, h1 = after.contacts[0].overlap;
-  ASSERT_LT(h1, h0);
-  const double kt = contact::mindlin_stiffness(contact::effective_shear(c.material), std::sqrt(0.25 * d * h1));
-  const double slip_norm = std::sqrt(slip[0] * slip[0] + slip[1] * slip[1] + slip[2] * slip[2]);
-  ASSERT_GT(slip_norm, 0.3 * dt * u) << "the back step must dominate the step";
-  for (int a = 0; a < 3; ++a) {
-    const double expected = std::sqrt(h1 / h0) * before.contacts[0].tangential_force[a] - kt * slip[a];
-    EXPECT_NEAR(after.contacts[0].tangential_force[a], expected, 1e-3 * kt * slip_norm) << "axis " << a;
-  }
+}
+
+// The two halves of a frictional reset, on the controller's and the cell's side: the back move reverses the
+// velocities and moves nothing forward; the step from rest mixes only the force; a stress-controlled axis
+// steps back by `back` of its rate and reverses it, a strain-rate axis stays; back then on from rest is the
+// fused reset's length exp(dt r_new - back r_old).
+TEST(FireController, ResetInTwoMovesAddsUpToTheFusedReset) {
+  const FireMove b = fire_back_move(0.25);
+  EXPECT_EQ(b.back, 0.25);
+  EXPECT_EQ(b.keep, -1.0);
+  EXPECT_EQ(b.dt, 0.0);
+  EXPECT_EQ(b.mix_v, 1.0);
+  EXPECT_EQ(b.mix_f, 0.0);
+  FireParams p;
+  const FireState s = fire_start(p, 1.0);
+  const FireMove r = fire_from_rest(s, uphill_free(-1.0), 0.5);
+  EXPECT_EQ(r.back, 0.0);
+  EXPECT_EQ(r.keep, 0.0);
+  EXPECT_EQ(r.dt, 0.5);
+  EXPECT_DOUBLE_EQ(r.mix_f, p.alpha_start * std::sqrt(0.25 * 2.0 / 4.0));  // |v'|^2 = dt^2 |F/m|^2
+  CellControl control;
+  control.axis[0] = {AxisControl::Mode::Stress, 1e5};
+  control.axis[1] = {AxisControl::Mode::StrainRate, 0.2};
+  control.axis[2] = {AxisControl::Mode::Stress, 1e5};
+  const CellMotion now{{1.0, 2.0, 3.0}, {0.4, -2.0, -0.2}};
+  const CellMotion back = fire_cell_back(control, now, 0.25);
+  EXPECT_DOUBLE_EQ(back.length[0], 1.0 * std::exp(-0.25 * 0.4));
+  EXPECT_DOUBLE_EQ(back.rate[0], -0.4);
+  EXPECT_EQ(back.length[1], 2.0);
+  EXPECT_EQ(back.rate[1], 0.0);
+  EXPECT_DOUBLE_EQ(back.length[2], 3.0 * std::exp(0.25 * 0.2));
+  FireCell cell;
+  cell.length = 1.0;
+  cell.mass = 1.0;
+  const std::array<double, 6> virial{3e5, 0, 1e5, 0, 0, 0};
+  const CellMotion on = fire_cell_move(control, back, virial, cell, r);
+  FireMove fused = r;
+  fused.back = 0.25;
+  const CellMotion whole = fire_cell_move(control, now, virial, cell, fused);
+  for (int a : {0, 2})
+    EXPECT_NEAR(on.length[a], now.length[a] * std::exp(0.5 * on.rate[a] - 0.25 * now.rate[a]), 1e-15 * now.length[a])
+        << "axis " << a;
+  EXPECT_EQ(on.length[1], whole.length[1]) << "a strain-rate axis has no back step";
+  EXPECT_EQ(on.rate[1], whole.rate[1]);
 }
 
 // ---- runs ----

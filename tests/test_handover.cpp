@@ -71,8 +71,8 @@ TEST_P(Handover, GoesBackToDampedDynamicsWhileThePackingRearranges) {
 
 // Stopped at the first check (--stop-after: the method has run one block and holds the packing, the loss of
 // the handover comes next), the resumed run goes back to damped dynamics and is handed over again where the
-// uninterrupted one did, and writes its log and its final state; a resumed FIRE stage goes on with the
-// checkpoint's FIRE state.
+// uninterrupted one did, and writes its log and its final state. (A FIRE state carried on across a resume:
+// FireRun.KilledMidFireAndResumedIsTheUninterruptedRun.)
 TEST_P(Handover, ResumedAcrossRevokedHandoversIsTheUninterruptedRun) {
   const std::string method = GetParam();
   const fs::path dir = gs::testing::fresh_scratch_dir("gs_handover_resume_" + method);

@@ -489,13 +489,18 @@ TEST(HostileInput, ExportLammpsLeavesNoTemporaryFile) {
 TEST(HostileInput, UsageErrorsExitOne) {
   for (const std::vector<std::string>& args :
        std::vector<std::vector<std::string>>{{}, {"bogus"}, {"run"}, {"analyze"}, {"backends", "--nope"},
-                                             {"--threads"}, {"moduli", "x.h5", "--tangential", "maybe"},
-                                             {"run", "s.toml", "--out", "o", "--stop-after", "-1"},
-                                             {"run", "s.toml", "--out", "o", "--stop-after", "soon"}}) {
+                                             {"--threads"}, {"moduli", "x.h5", "--tangential", "maybe"}}) {
     const auto o = cli(args);
     std::string what;
     for (const auto& a : args) what += " " + a;
     EXPECT_EQ(o.code, 1) << what << "\n" << o.err;
+  }
+  const std::string scene = std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/default.toml";
+  for (const char* step : {"-1", "soon"}) {
+    const auto o = cli({"run", scene, "--out", gs::testing::scratch_path("gs_stop_after").string(), "--stop-after",
+                        step});
+    EXPECT_EQ(o.code, 1) << step << "\n" << o.err;
+    EXPECT_NE(o.err.find("--stop-after"), std::string::npos) << o.err;
   }
   EXPECT_EQ(cli({"--help"}).code, 0);
   EXPECT_EQ(cli({"run", "--help"}).code, 0);

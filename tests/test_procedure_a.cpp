@@ -94,10 +94,8 @@ TEST(ProcedureC, VibratedSampleKeepsDensityLosesContacts) {
               r.measurements.backbone.rattler_fraction);
 }
 
-// Procedure D: a cold gas compressed with mu = 0.3 is loose and poorly coordinated.
-// (Seed 1: 250-bead samples of seeds 1, 3, 4 reach equilibrium in 134k-148k steps, seed 5 in 700k; seed 2,
-// since the force sums changed order, keeps one two-contact bead vibrating on its tangential springs — the
-// model has no tangential damping — with KE/Eel ~ 1e-5 for over 3M steps.)
+// Procedure D (its shipped method: damped compression, then FIRE): a cold gas compressed with mu = 0.3 is loose
+// and poorly coordinated.
 TEST(ProcedureD, FrictionalCompressionIsLooseAndPoorlyCoordinated) {
   auto scene = gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_D.toml",
                               {"sample.particles=250", "sample.seed=1"});

@@ -71,7 +71,7 @@ struct CundallSceneParams {
 
 // How a stress-controlled stage equilibrates: "damped" (velocity Verlet with the contact dashpots), "cundall"
 // (the same steps, Cundall's local damping in place of the dashpots, after a damped handover) or "fire" (FIRE
-// minimisation of the enthalpy after a damped handover; frictionless stages).
+// relaxation after a damped handover).
 extern const char* const kMethodWords;  // the allowed values, for messages and docs
 
 // Each kind owns its keys; a key of another kind in a stage is an error naming it.

@@ -73,7 +73,8 @@ class RunContext {
   // The engine's time step for the target pressure and the stiffest contact frequency seen.
   void retime(double omega_observed);
   // After a check in stage `stage`: the blow-up guard, the time step, then log row, frame, progress line and
-  // checkpoint when due. `done`: the stage reached its goal (its last log row).
+  // checkpoint when due. `done`: the stage reached its goal (its last log row). Not done and at or past
+  // RunOptions::stop_after: a checkpoint, then RunStopped.
   void after_check(const std::string& stage, const StepReport& r, bool done);
   // Steps under stress control to `sigma` until the Agnolin-Roux criterion holds (true) or step `last`, by
   // `method` ("damped", "cundall" or "fire", a stage's `method` key); the engine steps by damped dynamics

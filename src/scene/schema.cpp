@@ -45,7 +45,7 @@ const Range kPressureRange = positive("Pa");
 const char* const kPressureDoc = "target pressure P (Pa); compress: a list expands into a sweep, one stage per value";
 const Range kMaxStepsRange = at_least(1);
 const char* const kMethodDoc =
-    "how the stage equilibrates: damped dynamics, local (Cundall) damping or FIRE (frictionless; docs/relaxation.md)";
+    "how the stage equilibrates: damped dynamics, local (Cundall) damping or FIRE (docs/relaxation.md)";
 const char* const kMaxStepsDoc = "step budget (triaxial: per level); an exhausted budget ends the stage unmet";
 
 }  // namespace

@@ -35,7 +35,8 @@ struct CellControl {
 // CellControl (physical dynamics); Cundall, the same steps with Cundall's local non-viscous damping of every
 // force and torque component (-local_damping |F_k| sgn(v_k)) in place of the contact dashpots; Fire, the FIRE
 // minimiser of the enthalpy (frictional engines: spins are FIRE coordinates, and the tangential history
-// follows every displacement, the back step of a reset included; fire.hpp). The work of the local damping counts as dissipated energy.
+// follows every displacement, the back step of a reset included; fire.hpp). The work of the local damping
+// counts as dissipated energy.
 struct Relaxation {
   enum class Method { Damped, Cundall, Fire };
   Method method = Method::Damped;
@@ -67,7 +68,7 @@ class Engine {
   // The stable step dt0: Damped steps by it, Fire bounds its own step by dt_min dt0 .. dt_max dt0.
   virtual void set_time_step(double dt) = 0;
   virtual void set_material(const MaterialParams& m) = 0;
-  // Switching the method starts it afresh (FIRE: dt = dt_start dt0, alpha = alpha_start, velocities zeroed);
+  // Switching the method starts it afresh (FIRE: dt = dt_start dt0, alpha = alpha_start; the velocities kept);
   // the same method with new parameters keeps its state (a resumed stage continues where it stood).
   virtual void set_relaxation(const Relaxation& r) = 0;
   virtual const FireState& fire_state() const = 0;  // inactive: damped dynamics

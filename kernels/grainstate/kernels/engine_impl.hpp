@@ -275,33 +275,38 @@ class EngineImpl final : public Engine {
   // followed by a force evaluation: the back pass (half a step back), then the step from rest, so that the
   // tangential history sees every displacement the beads and the cell make.
   void fire_step(bool full) {
-    const FireParams& params = relaxation_.fire;
-    FireSums sums = fire_beads_;
-    sums += fire_cell_sums(config_.cell, CellMotion{to_array(cell_.L), to_array(cell_.rate)}, contact_virial_,
-                           relaxation_.cell);
     double dt = report_.dt;
-    FireMove move = fire_decide(params, fire_, sums, dt);
+    FireMove move = fire_decide(relaxation_.fire, fire_, fire_sums(), dt);
     report_.dt = dt;
     if constexpr (kFrictional) {
       if (move.back > 0) {
-        if (!fire_move(fire_back_move(move.back), fire_cell_back(config_.cell, cell_motion(), move.back), false))
-          return;
-        sums = fire_beads_;
-        sums += fire_cell_sums(config_.cell, cell_motion(), contact_virial_, relaxation_.cell);
-        move = fire_from_rest(fire_, sums, dt);
+        const bool moved =
+            fire_move(fire_back_move(move.back), fire_cell_back(config_.cell, cell_motion(), move.back), move.back,
+                      false);
+        if (!moved || !report_.finite) return;
+        move = fire_from_rest(fire_, fire_sums(), dt);
       }
     }
-    if (!fire_move(move, fire_cell_move(config_.cell, cell_motion(), contact_virial_, relaxation_.cell, move), full))
-      return;
+    const CellMotion next = fire_cell_move(config_.cell, cell_motion(), contact_virial_, relaxation_.cell, move);
+    if (!fire_move(move, next, move.dt, full)) return;
     report_.step += 1;
     report_.time += dt;
   }
 
   CellMotion cell_motion() const { return {to_array(cell_.L), to_array(cell_.rate)}; }
 
+  // The FIRE sums over every degree of freedom at the forces the engine holds: the beads' (fire_beads_) and
+  // the cell's.
+  FireSums fire_sums() const {
+    FireSums sums = fire_beads_;
+    sums += fire_cell_sums(config_.cell, cell_motion(), contact_virial_, relaxation_.cell);
+    return sums;
+  }
+
   // The beads' part of `m` and the cell's move to `next`, then a force evaluation whose tangential increments
-  // are the move's displacements (step m.dt, or m.back for a back pass); false when a position is not finite.
-  bool fire_move(const FireMove& m, const CellMotion& next, bool full) {
+  // are the velocities times `step` (m.dt, or m.back for a back move: the move's displacements); false when a
+  // position is not finite.
+  bool fire_move(const FireMove& m, const CellMotion& next, double step, bool full) {
     const Vec3 Lnew = to_vec3(next.length);
     const Vec3 scale = {Lnew.x / cell_.L.x, Lnew.y / cell_.L.y, Lnew.z / cell_.L.z};
     cell_.L = Lnew;
@@ -312,7 +317,6 @@ class EngineImpl final : public Engine {
       return false;
     }
     if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
-    const double step = m.dt > 0 ? m.dt : m.back;
     if (full) compute_forces<true>(step);
     else compute_forces<false>(step);
     fire_beads_ = fire_gather_measure();

@@ -11,7 +11,8 @@
 namespace gs {
 
 // Sums over the degrees of freedom at the current positions, before the step: the power F.v and what
-// |v'|^2 = keep |v|^2 + 2 dt keep v.F/m + dt^2 |F/m|^2 needs for any step size dt and keep in {0, 1}.
+// |v'|^2 = keep |v|^2 + 2 dt keep v.F/m + dt^2 |F/m|^2 needs for any step size dt and keep in {0, 1}
+// (keep^2 = keep there; the back move's keep = -1 mixes nothing).
 struct FireSums {
   double power = 0;         // sum F.v
   double force2 = 0;        // sum |F|^2
@@ -30,7 +31,7 @@ struct FireSums {
 struct FireMove {
   bool reset = false;
   double back = 0;   // 0.5 dt at a reset, else 0
-  double keep = 1;   // 0 at a reset, else 1
+  double keep = 1;   // 0 at a reset, else 1; -1 in a back move (fire_back_move)
   double dt = 0;
   double mix_v = 1;  // 1 - alpha
   double mix_f = 0;  // alpha |v'| / |F| (0 when F = 0)

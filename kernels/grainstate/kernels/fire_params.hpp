@@ -6,9 +6,11 @@ namespace gs {
 // FIRE 2.0 (Bitzek et al., PRL 97 170201, 2006; Guenole et al., Comput. Mater. Sci. 175 109584, 2020):
 // semi-implicit Euler steps whose velocities are mixed towards the force, the step grown while the power
 // F.v stays positive and, when it turns non-positive, half a step taken back and the velocities zeroed.
-// The degrees of freedom: the bead positions and, per stress-controlled axis, the cell coordinate
-// Q_a = ell ln L_a (FireCell), whose force is V (sigma_aa,contacts - target_a) / ell, so the minimised
-// function is the enthalpy U + sum_a target_a V ln L_a (docs/relaxation.md derives the scaling).
+// The degrees of freedom: the bead positions, the spins of a frictional engine (as r omega, with force T / r)
+// and, per stress-controlled axis, the cell coordinate Q_a = ell ln L_a (FireCell), whose force is
+// V (sigma_aa,contacts - target_a) / ell. Frictionless, the minimised function is the enthalpy
+// U + sum_a target_a V ln L_a (docs/relaxation.md derives the scaling); with friction the tangential forces
+// have no potential, and FIRE is a search for force and torque balance.
 struct FireParams {
   double dt_max = 10.0;       // largest step, in units of the stable step dt0 (Engine::set_time_step)
   double dt_min = 0.02;       // smallest step, in units of dt0
