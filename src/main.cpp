@@ -1,7 +1,6 @@
 // grainstate command line:
 //   grainstate run SCENE --out DIR [--set KEY=VALUE]... [--backend B] [--threads N] [--resume CKPT] [--overwrite]
-//                        [--stop-after STEP]
-//                  [--quiet]
+//                  [--stop-after STEP] [--quiet]
 //   grainstate analyze STATE.h5 [--friction MU] [--q6-cutoff X] [--q6-bond X] [--q6-bonds N]
 //   grainstate moduli STATE.h5 [--tangential auto|on|off] [--prestress] [--sliding stick|free] [--probe]
 //   grainstate export-lammps STATE.h5 OUT.data

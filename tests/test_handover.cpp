@@ -92,12 +92,7 @@ TEST_P(Handover, ResumedAcrossRevokedHandoversIsTheUninterruptedRun) {
   EXPECT_EQ(ck.fire.active, method == "fire") << "the checkpoint must hold the method's state";
   const auto resumed = gs::testing::run_cli(args(part, {"--resume", (part / "checkpoint.h5").string()}));
   ASSERT_EQ(resumed.code, 0) << resumed.err;
-  EXPECT_EQ(gs::testing::read_text(part / "log.csv"), gs::testing::read_text(dir / "whole" / "log.csv"));
-  const gs::State a = gs::read_state((dir / "whole" / "state.h5").string()).state;
-  const gs::State b = gs::read_state((part / "state.h5").string()).state;
-  ASSERT_EQ(a.particles.size(), b.particles.size());
-  for (std::size_t i = 0; i < a.particles.size(); ++i)
-    for (int k = 0; k < 3; ++k) ASSERT_EQ(a.particles.position[i][k], b.particles.position[i][k]) << "bead " << i;
+  gs::testing::expect_same_run(dir / "whole", part);
   fs::remove_all(dir);
 }
 

@@ -260,9 +260,13 @@ void expect_resumed_after_kill_is_uninterrupted(const std::filesystem::path& dir
   if (at_kill) at_kill(out / "checkpoint.h5");
   const auto resumed = run_cli(args(out, {"--resume", (out / "checkpoint.h5").string()}));
   ASSERT_EQ(resumed.code, 0) << resumed.err;
-  EXPECT_EQ(read_text(out / "log.csv"), read_text(dir / "whole" / "log.csv"));
-  const State a = read_state((dir / "whole" / "state.h5").string()).state;
-  const State b = read_state((out / "state.h5").string()).state;
+  expect_same_run(dir / "whole", out);
+}
+
+void expect_same_run(const std::filesystem::path& a_dir, const std::filesystem::path& b_dir) {
+  EXPECT_EQ(read_text(b_dir / "log.csv"), read_text(a_dir / "log.csv"));
+  const State a = read_state((a_dir / "state.h5").string()).state;
+  const State b = read_state((b_dir / "state.h5").string()).state;
   ASSERT_EQ(a.particles.size(), b.particles.size());
   for (std::size_t i = 0; i < a.particles.size(); ++i)
     for (int k = 0; k < 3; ++k) ASSERT_EQ(a.particles.position[i][k], b.particles.position[i][k]) << "bead " << i;

@@ -92,6 +92,8 @@ pid_t spawn_cli(const std::vector<std::string>& args, const std::vector<std::str
 using RunArgs = std::function<std::vector<std::string>(const std::filesystem::path&, const std::vector<std::string>&)>;
 void expect_resumed_after_kill_is_uninterrupted(const std::filesystem::path& dir, const RunArgs& args,
                                                 const std::function<void(const std::filesystem::path&)>& at_kill = {});
+// The runs written to `a` and `b` are the same: log.csv byte for byte, final positions bit for bit.
+void expect_same_run(const std::filesystem::path& a, const std::filesystem::path& b);
 // The arguments of a run that recompresses small_a_state() to 1e5 Pa (procedure_A.toml, serial, a checkpoint
 // every 200 steps, a log row every 100), with the scene overrides `sets` (e.g. the stage's method).
 RunArgs small_a_recompression(const std::vector<std::string>& sets);

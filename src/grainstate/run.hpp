@@ -16,11 +16,10 @@ struct RunError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// A run stopped by RunOptions::stop_after: its checkpoint (out_dir/checkpoint.h5) holds it at `step`, and
-// --resume continues it as if it had not stopped. No state.h5 or summary is written.
+// A run stopped by RunOptions::stop_after: its checkpoint (out_dir/checkpoint.h5) holds it, and --resume
+// continues it as if it had not stopped. No state.h5 or summary is written.
 struct RunStopped : std::runtime_error {
-  RunStopped(const std::string& what, std::int64_t at) : std::runtime_error(what), step(at) {}
-  std::int64_t step;
+  using std::runtime_error::runtime_error;
 };
 
 struct RunOptions {

@@ -210,8 +210,7 @@ void RunContext::after_check(const std::string& stage, const StepReport& r, bool
     write_checkpoint();
     throw RunStopped(fmt::format("stopped at step {} (--stop-after {}): {}/checkpoint.h5 holds the run; continue it "
                                  "with --resume {}/checkpoint.h5",
-                                 r.step, options.stop_after, options.out_dir, options.out_dir),
-                     r.step);
+                                 r.step, options.stop_after, options.out_dir, options.out_dir));
   }
   if (schedule_->checkpoint_due(r.step)) write_checkpoint();
 }

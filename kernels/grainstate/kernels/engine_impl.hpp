@@ -324,23 +324,11 @@ class EngineImpl final : public Engine {
   }
 
   double fire_drift(const Vec3& scale, const FireMove& m) {
-    double max_d2 = 0;
-    using Half = FireDrift<PRows, VRows, Scalars, kFrictional>;
-    const int n = particles_.size();
-    const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
-    const Half drift{rows_of<4>(particles_.x), rows_of<4>(particles_.v), f, particles_.mass,
-                     rows_of<3>(neighbors_.reduced_at_build()), scale, cell_.L, m.back, m.keep, m.dt, m.mix_v,
-                     m.mix_f, rows_of<3>(particles_.omega), torque, particles_.radius};
-    if constexpr (kScatter) {  // the pair loop adds into f and torque: clear them once used
-      using Drift = Chunked<Fused<Half, ClearSums<VRows, kFrictional>, double>, double, kParticleChunk>;
-      reduce_items<Space>("grainstate::fire::drift", Drift::work_items(n), Drift{{drift, {f, torque}}, n}, max_d2,
-                          drift_partials_);
-    } else {
-      using Drift = Chunked<Half, double, kParticleChunk>;
-      reduce_items<Space>("grainstate::fire::drift", Drift::work_items(n), Drift{drift, n}, max_d2,
-                          drift_partials_);
-    }
-    return max_d2 > 0.0 ? max_d2 : 0.0;
+    const FireDrift<PRows, VRows, Scalars, kFrictional> drift{
+        rows_of<4>(particles_.x), rows_of<4>(particles_.v), rows_of<3>(particles_.f), particles_.mass,
+        rows_of<3>(neighbors_.reduced_at_build()), scale, cell_.L, m.back, m.keep, m.dt, m.mix_v, m.mix_f,
+        rows_of<3>(particles_.omega), rows_of<3>(particles_.torque), particles_.radius};
+    return drift_pass("grainstate::fire::drift", drift);
   }
 
   using Measure = FireMeasure<PRows, VRows, Scalars, kFrictional>;
@@ -380,21 +368,28 @@ class EngineImpl final : public Engine {
   // First half kick, drift and affine remap by `scale`; returns the largest squared displacement since the
   // last list build (>= 0).
   double kick_drift(const Vec3& scale, double dt) {
+    const KickDrift<PRows, VRows, Scalars, kFrictional> half{
+        rows_of<4>(particles_.x), rows_of<4>(particles_.v), rows_of<3>(particles_.f), particles_.mass,
+        rows_of<3>(neighbors_.reduced_at_build()), scale, cell_.L, dt, rows_of<3>(particles_.omega),
+        rows_of<3>(particles_.torque), particles_.radius};
+    return drift_pass("grainstate::integrate::kick_drift", half);
+  }
+
+  // One pass of a drift (KickDrift, FireDrift) over the particles; returns the largest squared displacement
+  // since the last list build (>= 0). Where the pair loop adds into f and torque (kScatter), they are cleared
+  // in the same pass, once the drift has used them.
+  template <class Drift>
+  double drift_pass(const char* name, const Drift& drift) {
     double max_d2 = 0;
-    using Half = KickDrift<PRows, VRows, Scalars, kFrictional>;
     const int n = particles_.size();
-    const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
-    const Half half{rows_of<4>(particles_.x), rows_of<4>(particles_.v), f, particles_.mass,
-                    rows_of<3>(neighbors_.reduced_at_build()), scale, cell_.L, dt, rows_of<3>(particles_.omega),
-                    torque, particles_.radius};
-    if constexpr (kScatter) {  // the pair loop adds into f and torque: clear them once used
-      using Drift = Chunked<Fused<Half, ClearSums<VRows, kFrictional>, double>, double, kParticleChunk>;
-      reduce_items<Space>("grainstate::integrate::kick_drift", Drift::work_items(n),
-                          Drift{{half, {f, torque}}, n}, max_d2, drift_partials_);
-    } else {
-      using Drift = Chunked<Half, double, kParticleChunk>;
-      reduce_items<Space>("grainstate::integrate::kick_drift", Drift::work_items(n), Drift{half, n}, max_d2,
+    if constexpr (kScatter) {
+      using Pass = Chunked<Fused<Drift, ClearSums<VRows, kFrictional>, double>, double, kParticleChunk>;
+      reduce_items<Space>(name, Pass::work_items(n),
+                          Pass{{drift, {rows_of<3>(particles_.f), rows_of<3>(particles_.torque)}}, n}, max_d2,
                           drift_partials_);
+    } else {
+      using Pass = Chunked<Drift, double, kParticleChunk>;
+      reduce_items<Space>(name, Pass::work_items(n), Pass{drift, n}, max_d2, drift_partials_);
     }
     return max_d2 > 0.0 ? max_d2 : 0.0;
   }
