@@ -17,6 +17,7 @@
 #include "campaign/cli.hpp"
 #include "campaign/ledger.hpp"
 #include "campaign/report.hpp"
+#include "grainstate/scene.hpp"
 #include "testing_paths.hpp"
 #include "testing_samples.hpp"
 
@@ -237,6 +238,29 @@ TEST(Campaign, PriorityOrdersReadyRunsAndRaisesTheirSources) {
   ledger.finished(first, gs::campaign::Outcome{0, "", 1.0});
   EXPECT_EQ(ledger.next_ready(), index["T_seed2"]);  // ahead of A_seed3, earlier in the plan
   fs::remove_all(dir);
+}
+
+// The letter's campaign relaxes each run by its procedure's measured method (docs/relaxation.md): A by local
+// damping, D by FIRE, B, C, the sweeps and the triaxial loading by damped dynamics.
+TEST(Campaign, LetterRelaxesEachRunByItsProceduresMethod) {
+  const fs::path dir = gs::testing::scratch_path("gs_campaign_letter");
+  const auto plan = gs::campaign::make_plan(
+      gs::campaign::parse_campaign(std::string(GRAINSTATE_SOURCE_DIR) + "/campaigns/letter.toml"), dir.string());
+  const std::map<std::string, std::string> expected = {
+      {"A", "cundall"},       {"B", "damped"},        {"C", "damped"},        {"D", "fire"},
+      {"sweep_A", "damped"},  {"sweep_B", "damped"},  {"sweep_C", "damped"},  {"sweep_D", "damped"},
+      {"triaxial_A", "damped"}};
+  std::map<std::string, int> seen;
+  for (const auto& run : plan.runs) {
+    ASSERT_TRUE(expected.count(run.group)) << run.name;
+    const gs::Scene scene = gs::parse_scene(run.scene_text, run.name);
+    const gs::StageParams& last = scene.stages.back();
+    EXPECT_EQ(*gs::stage_method(last.params), expected.at(run.group)) << run.name << ", stage " << last.name;
+    ++seen[run.group];
+  }
+  EXPECT_EQ(seen.size(), expected.size());
+  EXPECT_EQ(seen["A"], 5);
+  EXPECT_EQ(seen["C"], 5);
 }
 
 TEST(Campaign, MeanAndSampleStandardDeviation) {

@@ -431,13 +431,15 @@ TEST(FireScene, MethodIsAKnownWordAndFireRelaxesFrictionalScenes) {
   EXPECT_TRUE(r.equilibrium);
 }
 
-// Procedure D relaxes by FIRE behind the damped handover at 100 (five seeds at 1000 and 4000 beads: the
-// damped runs' Phi, docs/relaxation.md); its sweep stays damped.
+// Procedure D relaxes by FIRE behind the damped handover at 100, with steps up to 4 dt0 (five seeds at
+// 1000 and 4000 beads: the damped runs' Phi; docs/relaxation.md); its sweep stays damped (FIRE can stall).
 TEST(FireScene, ProcedureDRelaxesByFire) {
   const Scene d = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_D.toml", {});
   EXPECT_EQ(*stage_method(d.stages.at(0).params), "fire");
   EXPECT_EQ(d.fire.handover, 100.0);
+  EXPECT_EQ(d.fire.dt_max, 4.0);
   const Scene sweep = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/sweep_D.toml", {});
+  ASSERT_EQ(sweep.stages.size(), 5u);
   for (const auto& st : sweep.stages) EXPECT_EQ(*stage_method(st.params), "damped") << st.name;
 }
 

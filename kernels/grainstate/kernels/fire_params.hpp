@@ -12,7 +12,7 @@ namespace gs {
 // U + sum_a target_a V ln L_a (docs/relaxation.md derives the scaling); with friction the tangential forces
 // have no potential, and FIRE is a search for force and torque balance.
 struct FireParams {
-  double dt_max = 10.0;       // largest step, in units of the stable step dt0 (Engine::set_time_step)
+  double dt_max = 4.0;        // largest step, in units of the stable step dt0 (Engine::set_time_step)
   double dt_min = 0.02;       // smallest step, in units of dt0
   double dt_start = 1.0;      // the step FIRE starts with, in units of dt0
   double f_inc = 1.1;         // step growth after n_delay steps uphill-free
