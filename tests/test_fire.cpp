@@ -244,11 +244,7 @@ TEST_P(FireEngine, RestartFromACheckpointFileContinuesBitForBit) {
     auto e = make_engine(gs::testing::squeezed_gas(100, 13), c);
     e->set_relaxation(fire_for(100));
     e->advance(450);
-    const auto path = gs::testing::scratch_path("fire_checkpoint.h5");
-    write_checkpoint(path.string(), e->checkpoint(), e->snapshot(), {"", "{}", "fire"}, RunPosition{});
-    RunPosition pos;
-    auto resumed = make_engine(read_checkpoint(path.string(), &pos), c);
-    std::filesystem::remove(path);
+    auto resumed = gs::testing::through_checkpoint_file(*e, c, "fire_checkpoint.h5", "fire");
     ASSERT_TRUE(resumed->fire_state().active);
     resumed->set_relaxation(fire_for(100));  // what a resumed stage does: the same method keeps its state
     const auto resets_at_checkpoint = e->fire_state().resets;

@@ -169,11 +169,7 @@ TEST_P(LocalDamping, RestartFromACheckpointFileContinuesBitForBit) {
   auto e = make_engine(gs::testing::squeezed_gas(100, 31), c);
   e->set_relaxation(cundall(0.7));
   e->advance(400);
-  const auto path = gs::testing::scratch_path("cundall_checkpoint.h5");
-  write_checkpoint(path.string(), e->checkpoint(), e->snapshot(), {"", "{}", "cundall"}, RunPosition{});
-  RunPosition pos;
-  auto resumed = make_engine(read_checkpoint(path.string(), &pos), c);
-  std::filesystem::remove(path);
+  auto resumed = gs::testing::through_checkpoint_file(*e, c, "cundall_checkpoint.h5", "cundall");
   resumed->set_relaxation(cundall(0.7));  // what a resumed stage does
   e->advance(500);
   resumed->advance(500);

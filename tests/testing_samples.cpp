@@ -41,6 +41,16 @@ State squeezed_gas(const SampleParams& gas, double factor) {
   return s;
 }
 
+std::unique_ptr<Engine> through_checkpoint_file(const Engine& e, const EngineConfig& config,
+                                                const std::string& file_name, const std::string& method) {
+  const auto path = scratch_path(file_name);
+  write_checkpoint(path.string(), e.checkpoint(), e.snapshot(), {"", "{}", method}, RunPosition{});
+  RunPosition pos;
+  auto resumed = make_engine(read_checkpoint(path.string(), &pos), config);
+  std::filesystem::remove(path);
+  return resumed;
+}
+
 EngineConfig squeezed_gas_config(const std::string& backend, double dt) {
   EngineConfig c;
   c.backend = backend;

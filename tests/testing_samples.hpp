@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,12 @@ class BackendTest : public ::testing::TestWithParam<std::string> {};
 State squeezed_gas(int n, std::uint64_t seed, double factor = 0.8, double polydispersity = 0.0);
 // The same from the gas of any sample parameters.
 State squeezed_gas(const SampleParams& gas, double factor);
+
+// `e` written to a checkpoint file (scratch `file_name`, removed after) and read back into a new engine with
+// `config`, as `grainstate run --resume` does: the engine a resumed stage continues with. `method`: the
+// checkpoint's method word.
+std::unique_ptr<Engine> through_checkpoint_file(const Engine& e, const EngineConfig& config,
+                                                const std::string& file_name, const std::string& method);
 
 // The engine configuration of the squeezed-gas tests on `backend`: time step dt, skin 0.1 diameter,
 // damping 0.3, frictionless, every axis stress-controlled at 100 kPa by a light, fast cell.
