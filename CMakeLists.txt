@@ -146,6 +146,7 @@ add_library(gs_app
   src/run/output_folder.cpp
   src/run/output_schedule.cpp
   src/run/resume_position.cpp
+  src/run/stall_watch.cpp
   src/run/stopping_rule.cpp
   src/stages/compress.cpp
   src/stages/dilate.cpp

@@ -1,11 +1,13 @@
 // FIRE relaxation: the controller's rules, the minimum it finds (a compressed crystal's Hertz spacing), the
-// enthalpy it lowers, stress targets per axis, backend and restart identity, blow-up detection, and the
-// statistics of a small relaxed packing.
+// enthalpy it lowers, stress targets per axis, backend and restart identity, blow-up detection, the
+// statistics of a small relaxed packing, and the hand-over of a stalled FIRE equilibration to damped dynamics.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 
 #include "grainstate/io.hpp"
 #include "grainstate/kernels/cell_control.hpp"
@@ -463,6 +465,88 @@ TEST(FireRun, KilledMidFrictionalFireAndResumedIsTheUninterruptedRun) {
     RunPosition pos;
     EXPECT_TRUE(read_checkpoint(checkpoint.string(), &pos).fire.active) << "the checkpoint was not taken during FIRE";
   });
+  fs::remove_all(dir);
+}
+
+// ---- a stalled FIRE equilibration ----
+
+// Procedure D on 300 beads, FIRE given up when its worst criterion has not halved in 100 steps: with this
+// sample FIRE takes over at step 70 600 and stalls at 70 900 (its worst criterion at 3.2 times its tolerance
+// at 70 800, 6 at 70 900), and damped dynamics reaches equilibrium at 71 700.
+gs::testing::RunArgs stalling_d(std::int64_t stall_steps) {
+  return [stall_steps](const std::filesystem::path& out, const std::vector<std::string>& extra) {
+    std::vector<std::string> a = {"run", std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_D.toml", "--out",
+                                  out.string(), "--backend", "serial"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    for (const std::string s : {"sample.particles=300", "numerics.sort_interval=0", "output.progress_seconds=0",
+                                "output.log_interval=100", "output.checkpoint_interval=0"})
+      a.insert(a.end(), {"--set", s});
+    a.insert(a.end(), {"--set", "fire.stall_steps=" + std::to_string(stall_steps)});
+    return a;
+  };
+}
+
+// The step of the progress line "[D] step N  FIRE stalled ..." of `err`; -1 if there is none.
+std::int64_t stall_step(const std::string& err) {
+  const auto at = err.find("FIRE stalled");
+  if (at == std::string::npos) return -1;
+  const auto line = err.rfind("] step ", at);
+  return std::stoll(err.substr(line + 7));
+}
+
+nlohmann::json stage_entry(const std::filesystem::path& out) {
+  return nlohmann::json::parse(gs::testing::read_text(out / "summary.json")).at("stages").at(0);
+}
+
+TEST(FireStall, TheRestOfAStalledEquilibrationIsDamped) {
+  namespace fs = std::filesystem;
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_fire_stall");
+  const auto never = gs::testing::run_cli(stalling_d(0)(dir / "never", {}));
+  ASSERT_EQ(never.code, 0) << never.err;
+  EXPECT_EQ(stall_step(never.err), -1) << never.err;
+  EXPECT_FALSE(stage_entry(dir / "never").contains("fire_stalled_at"));
+
+  const auto run = gs::testing::run_cli(stalling_d(100)(dir / "stalls", {}));
+  ASSERT_EQ(run.code, 0) << run.err;
+  const std::int64_t stalled = stall_step(run.err);
+  ASSERT_GT(stalled, 0) << run.err;
+  const auto entry = stage_entry(dir / "stalls");
+  EXPECT_TRUE(entry.at("equilibrium").get<bool>());
+  EXPECT_EQ(entry.at("fire_stalled_at").get<std::int64_t>(), stalled);
+  EXPECT_GT(entry.at("steps").get<std::int64_t>(), stalled) << "damped dynamics ends the stage";
+  const auto after = run.err.substr(run.err.find("FIRE stalled"));
+  EXPECT_EQ(after.find("FIRE: dt/dt0"), std::string::npos) << "FIRE went on after it stalled: " << after;
+  EXPECT_EQ(after.find("handover: fire"), std::string::npos) << "a stalled equilibration stays damped: " << after;
+  EXPECT_NE(gs::testing::read_text(dir / "never" / "log.csv"), gs::testing::read_text(dir / "stalls" / "log.csv"));
+  fs::remove_all(dir);
+}
+
+// Stopped at the check where FIRE stalls (FIRE's state still in the engine, the watch stalled) and at the next
+// one (damped dynamics), the resumed runs give up FIRE where the uninterrupted one did and end as it did.
+TEST(FireStall, StoppedAtAndAfterTheStallAndResumedIsTheUninterruptedRun) {
+  namespace fs = std::filesystem;
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_fire_stall_resume");
+  const auto args = stalling_d(100);
+  const auto whole = gs::testing::run_cli(args(dir / "whole", {}));
+  ASSERT_EQ(whole.code, 0) << whole.err;
+  const std::int64_t stalled = stall_step(whole.err);
+  ASSERT_GT(stalled, 0) << whole.err;
+  for (const std::int64_t stop : {stalled, stalled + 100}) {
+    const fs::path part = dir / ("part" + std::to_string(stop));
+    const auto stopped = gs::testing::run_cli(args(part, {"--quiet", "--stop-after", std::to_string(stop)}));
+    ASSERT_EQ(stopped.code, 4) << stopped.err;
+    gs::RunPosition pos;
+    const auto ck = gs::read_checkpoint((part / "checkpoint.h5").string(), &pos);
+    ASSERT_EQ(ck.state.step, stop);
+    EXPECT_EQ(ck.fire.active, stop == stalled) << "FIRE hands over before the block after the stall";
+    const auto watch = nlohmann::json::parse(pos.progress).at("fire_watch");
+    EXPECT_EQ(watch.at(2).get<std::int64_t>(), stalled) << "the checkpoint holds the stall";
+    const auto resumed = gs::testing::run_cli(args(part, {"--resume", (part / "checkpoint.h5").string()}));
+    ASSERT_EQ(resumed.code, 0) << resumed.err;
+    EXPECT_EQ(stall_step(resumed.err), stop == stalled ? stalled : -1) << resumed.err;
+    EXPECT_EQ(stage_entry(part).at("fire_stalled_at").get<std::int64_t>(), stalled);
+    gs::testing::expect_same_run(dir / "whole", part);
+  }
   fs::remove_all(dir);
 }
 

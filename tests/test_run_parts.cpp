@@ -1,5 +1,5 @@
 // The run loop's parts on hand-made inputs: the Agnolin-Roux stopping rule, the output schedule, the
-// blow-up guard and the resume position.
+// blow-up guard, FIRE's stall watch and the resume position.
 #include <gtest/gtest.h>
 
 #include <stdexcept>
@@ -9,6 +9,7 @@
 #include "run/blow_up_guard.hpp"
 #include "run/output_schedule.hpp"
 #include "run/resume_position.hpp"
+#include "run/stall_watch.hpp"
 #include "run/stopping_rule.hpp"
 
 namespace {
@@ -133,6 +134,44 @@ TEST(BlowUpGuard, NamesTheCauseAndTheKeyToChange) {
       << guard_message(hot);
 }
 
+gs::run::Unmet worst_at(double ratio) {
+  gs::run::Unmet u;
+  u.force = ratio / 2;
+  u.stress = ratio;  // the worst of the four
+  u.kinetic = ratio / 4;
+  return u;
+}
+
+TEST(StallWatch, EachHalvingOfTheWorstCriterionSetsAMark) {
+  gs::run::StallWatch w;
+  EXPECT_TRUE(w.idle());
+  EXPECT_FALSE(w.check(worst_at(40), 100, 300)) << "the first check sets the first mark";
+  EXPECT_EQ(w.mark, 40);
+  EXPECT_EQ(w.mark_step, 100);
+  EXPECT_FALSE(w.check(worst_at(21), 200, 300));
+  EXPECT_EQ(w.mark_step, 100) << "21 is not half of 40";
+  EXPECT_FALSE(w.check(worst_at(20), 300, 300));
+  EXPECT_EQ(w.mark, 20);
+  EXPECT_EQ(w.mark_step, 300);
+  EXPECT_FALSE(w.check(worst_at(90), 400, 300)) << "a rise does not move the mark";
+  EXPECT_EQ(w.mark, 20);
+  EXPECT_FALSE(w.check(worst_at(10.5), 500, 300));
+  EXPECT_TRUE(w.check(worst_at(10.5), 600, 300)) << "300 steps since the mark at 300";
+  EXPECT_EQ(w.stalled_at, 600);
+  EXPECT_TRUE(w.check(worst_at(0.1), 700, 300)) << "a stalled watch stays stalled";
+  EXPECT_EQ(w.stalled_at, 600);
+}
+
+TEST(StallWatch, RestartSetsAFreshMarkAndZeroStallStepsNeverStalls) {
+  gs::run::StallWatch w;
+  w.check(worst_at(8), 100, 200);
+  w.restart();
+  EXPECT_FALSE(w.check(worst_at(50), 200, 200));
+  EXPECT_EQ(w.mark, 50) << "after a restart the next check sets the mark, whatever it is";
+  gs::run::StallWatch never;
+  for (std::int64_t step = 100; step <= 100000; step += 100) ASSERT_FALSE(never.check(worst_at(3), step, 0));
+}
+
 TEST(ResumePosition, RoundTripsThroughTheCheckpointsForm) {
   gs::run::ResumePosition p;
   p.stage = 2;
@@ -141,12 +180,13 @@ TEST(ResumePosition, RoundTripsThroughTheCheckpointsForm) {
   p.output.last_vtk = 10000;
   p.output.frames = {{"particles_00000.vtu", "particles_contacts_00000.vtp", 1.5e-3}};
   p.triaxial = gs::run::TriaxialProgress{3, {1e-2, 1.1e-2, 0.9e-2}, nlohmann::json::array({{0.0, 1.0}, {1.0, 1.06}}), 12400};
+  p.fire_watch = {2.75, 12300, 12400};
   const gs::RunPosition rp = gs::run::to_run_position(p);
   EXPECT_EQ(rp.stage, 2);
   EXPECT_EQ(rp.stage_first_step, 12345);
   const auto j = nlohmann::json::parse(rp.progress);
   for (const char* key : {"last_log", "last_vtk", "frames", "triaxial_level", "triaxial_l0", "triaxial_rows",
-                          "triaxial_level_first_step"})
+                          "triaxial_level_first_step", "fire_watch"})
     EXPECT_TRUE(j.contains(key)) << key;
   const auto q = gs::run::from_run_position(rp);
   EXPECT_EQ(q.stage, 2);
@@ -161,6 +201,12 @@ TEST(ResumePosition, RoundTripsThroughTheCheckpointsForm) {
   EXPECT_EQ(q.triaxial->l0, p.triaxial->l0);
   EXPECT_EQ(q.triaxial->rows, p.triaxial->rows);
   EXPECT_EQ(q.triaxial->level_first_step, 12400);
+  EXPECT_EQ(q.fire_watch.mark, 2.75);
+  EXPECT_EQ(q.fire_watch.mark_step, 12300);
+  EXPECT_EQ(q.fire_watch.stalled_at, 12400);
+  p.fire_watch = {};
+  EXPECT_FALSE(nlohmann::json::parse(gs::run::to_run_position(p).progress).contains("fire_watch"))
+      << "an idle watch is not written";
 }
 
 TEST(ResumePosition, ReadsTheProgressOfExistingCheckpoints) {
@@ -172,6 +218,7 @@ TEST(ResumePosition, ReadsTheProgressOfExistingCheckpoints) {
   ASSERT_EQ(q.output.frames.size(), 1u);
   EXPECT_EQ(q.output.frames[0].particles, "particles_00000.vtu");
   EXPECT_FALSE(q.triaxial.has_value());
+  EXPECT_TRUE(q.fire_watch.idle());
   const auto empty = gs::run::from_run_position({0, 0, ""});
   EXPECT_EQ(empty.output.last_log, -1) << "no progress recorded: nothing written yet";
   EXPECT_TRUE(empty.output.frames.empty());

@@ -56,9 +56,12 @@ const char* kind_name(StageKind kind);  // "compress", "triaxial", "dilate", "sh
 // inertia of the cell coordinates in units of m_mean / N.
 // `handover`: a FIRE stage runs damped dynamics until the Agnolin-Roux criterion holds with every tolerance
 // times this factor (the gas jammed and carrying its target), then FIRE while it holds (0: FIRE from the start).
+// `stall_steps`: FIRE whose worst criterion has not halved for this many steps has stalled, and the rest of
+// that equilibration (the stage, a pressure of a sweep, a triaxial level) runs damped dynamics (0: never).
 struct FireSceneParams : FireParams {
   double cell_mass = 1.0;
   double handover = 100.0;
+  std::int64_t stall_steps = 50000;
 };
 
 // The [cundall] section: Cundall's local damping for every stage with method = "cundall". `damping`: alpha in

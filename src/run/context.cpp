@@ -230,15 +230,17 @@ Relaxation RunContext::relaxation(const std::string& method) const {
   return r;
 }
 
-bool RunContext::equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last,
-                             const std::string& method) {
+Equilibration RunContext::equilibrate(const std::string& stage, const std::array<double, 3>& sigma,
+                                     std::int64_t last, const std::string& method) {
   equilibrium.reset();
   // Cundall and FIRE stages run their method while the handover criterion (every tolerance times the handover
   // factor) holds and damped dynamics while it does not: the gas is compacted by damped dynamics, the static
   // packing relaxed by the method, and a packing that starts to rearrange again (its largest force, stresses or
   // kinetic energy back past the handover tolerances) goes back to damped dynamics until it is static again.
-  // The choice is made before each block of check_interval steps from the engine's report alone, so a run
-  // resumed from a checkpoint chooses as the uninterrupted one did (FIRE's own state is in the checkpoint).
+  // FIRE that stalls (StallWatch) is given up: damped dynamics to the end of the equilibration.
+  // The choice is made before each block of check_interval steps from the engine's report and the stall watch
+  // alone, so a run resumed from a checkpoint chooses as the uninterrupted one did (FIRE's own state and the
+  // watch are in the checkpoint).
   const bool fire = method == "fire";
   const double factor = fire ? scene.fire.handover : scene.cundall.handover;
   EquilibriumParams loose = scene.equilibrium;
@@ -247,29 +249,40 @@ bool RunContext::equilibrate(const std::string& stage, const std::array<double, 
   loose.kinetic_tolerance *= factor;
   AgnolinRoux handover(loose, scales.d_mean);
   const auto relaxes = [&] { return factor == 0 || handover.met(engine->report(), sigma, target); };
-  // A resumed FIRE stage goes on with its FIRE state. A resumed Cundall stage takes up the method its first
-  // block runs without a progress line: the interrupted run announced that switch (unless it fell on the very
-  // step of the checkpoint). The trajectory does not depend on this.
+  // A resumed FIRE stage goes on with its FIRE state and stall watch. A resumed Cundall stage takes up the
+  // method its first block runs without a progress line: the interrupted run announced that switch (unless it
+  // fell on the very step of the checkpoint). The trajectory does not depend on this.
   const bool resumed_here = resuming() && engine->report().step == first_step;
+  StallWatch& watch = position_.fire_watch;
+  watch = resumed_here ? resume_->fire_watch : StallWatch{};
   bool relaxing = fire ? engine->fire_state().active : method == "cundall" && resumed_here && relaxes();
   engine->set_relaxation(relaxing ? relaxation(method) : Relaxation{});
   bool done = false;
   while (!done && engine->report().step < last) {
     if (method != "damped") {
-      const bool relax = relaxes();
+      const bool relax = !watch.stalled() && relaxes();
       if (relax != relaxing) {
         engine->set_relaxation(relax ? relaxation(method) : Relaxation{});
         relaxing = relax;
-        if (options.progress) print_handover(stage, method, factor, relax ? nullptr : &handover.unmet());
+        if (relax && fire) watch.restart();
+        if (options.progress) {
+          if (watch.stalled())
+            print_stall(stage);
+          else
+            print_handover(stage, method, factor, relax ? nullptr : &handover.unmet());
+        }
       }
     }
     const auto& r =
         engine->advance(std::min<std::int64_t>(scene.equilibrium.check_interval, last - engine->report().step));
     done = equilibrium.met(r, sigma, target);
+    if (fire && relaxing && !done) watch.check(equilibrium.unmet(), r.step, scene.fire.stall_steps);
     after_check(stage, r, done);
   }
   engine->set_relaxation(Relaxation{});
-  return done;
+  const Equilibration out{done, watch.stalled_at};
+  watch = StallWatch{};
+  return out;
 }
 
 void RunContext::write_log_row(const StepReport& r) {
@@ -289,6 +302,15 @@ void RunContext::print_handover(const std::string& stage, const std::string& met
   for (double* x : {&u.force, &u.torque, &u.stress, &u.kinetic}) *x = *x > 1.0 ? *x * factor : 0.0;
   fmt::print(stderr, "[{}] step {:>9}  handover criterion lost ({}): damped dynamics until it holds again\n", stage,
              engine->report().step, u.describe());
+}
+
+void RunContext::print_stall(const std::string& stage) {
+  const StallWatch& w = position_.fire_watch;
+  fmt::print(stderr,
+             "[{}] step {:>9}  FIRE stalled: its worst criterion has not halved in {} steps (fire.stall_steps; "
+             "{:.3g} x its tolerance at step {}, {}): damped dynamics to the end of this equilibration\n",
+             stage, engine->report().step, w.stalled_at - w.mark_step, w.mark, w.mark_step,
+             equilibrium.unmet().describe());
 }
 
 void RunContext::print_progress(const std::string& stage, const StepReport& r) {

@@ -29,6 +29,12 @@ SampleScales scales_of(const ParticleData& p);
 // stable_time_step (run.hpp) from the scales.
 double stable_time_step(const Scene& scene, const SampleScales& sc, double pressure, double omega_observed);
 
+// How an equilibration ended.
+struct Equilibration {
+  bool reached = false;               // the Agnolin-Roux criterion holds
+  std::int64_t fire_stalled_at = -1;  // the check at which FIRE stalled and damped dynamics took over; -1: none
+};
+
 class RunContext {
  public:
   // The sample (a checkpoint, a state file or a new gas), its engine, then the output folder and log.
@@ -76,10 +82,10 @@ class RunContext {
   // checkpoint when due. `done`: the stage reached its goal (its last log row). Not done and at or past
   // RunOptions::stop_after: a checkpoint, then RunStopped.
   void after_check(const std::string& stage, const StepReport& r, bool done);
-  // Steps under stress control to `sigma` until the Agnolin-Roux criterion holds (true) or step `last`, by
-  // `method` ("damped", "cundall" or "fire", a stage's `method` key); the engine steps by damped dynamics
-  // afterwards.
-  bool equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last,
+  // Steps under stress control to `sigma` until the Agnolin-Roux criterion holds or step `last`, by `method`
+  // ("damped", "cundall" or "fire", a stage's `method` key); FIRE that stalls (fire.stall_steps) hands the
+  // rest to damped dynamics. The engine steps by damped dynamics afterwards.
+  Equilibration equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last,
                    const std::string& method);
   // The engine's relaxation for a stage's `method`: Cundall's alpha from [cundall]; FIRE's cell coordinates
   // scaled by N a and m_mean / N.
@@ -99,6 +105,8 @@ class RunContext {
   void print_progress(const std::string& stage, const StepReport& r);
   // The switch to `method` (lost == nullptr) or back to damped dynamics, with the handover criteria missed.
   void print_handover(const std::string& stage, const std::string& method, double factor, const Unmet* lost);
+  // The switch from stalled FIRE to damped dynamics, with the watch's last mark.
+  void print_stall(const std::string& stage);
 
   std::optional<ResumePosition> resume_;
   ResumePosition position_;

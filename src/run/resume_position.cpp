@@ -11,6 +11,7 @@ void to_json(nlohmann::json& j, const ResumePosition& p) {
     j["triaxial_rows"] = p.triaxial->rows;
     j["triaxial_level_first_step"] = p.triaxial->level_first_step;
   }
+  if (!p.fire_watch.idle()) j["fire_watch"] = {p.fire_watch.mark, p.fire_watch.mark_step, p.fire_watch.stalled_at};
 }
 
 void from_json(const nlohmann::json& j, ResumePosition& p) {
@@ -26,6 +27,11 @@ void from_json(const nlohmann::json& j, ResumePosition& p) {
     t.rows = j.at("triaxial_rows");
     t.level_first_step = j.value("triaxial_level_first_step", std::int64_t{-1});  // older checkpoints lack it
     p.triaxial = std::move(t);
+  }
+  p.fire_watch = StallWatch{};
+  if (j.contains("fire_watch")) {
+    const auto& w = j.at("fire_watch");
+    p.fire_watch = {w.at(0).get<double>(), w.at(1).get<std::int64_t>(), w.at(2).get<std::int64_t>()};
   }
 }
 

@@ -1,7 +1,7 @@
 #pragma once
 // Where a run stands, as a checkpoint records it and a resumed run reads it back: the stage and the step it
 // began at (the checkpoint's run_stage and run_stage_first_step attributes), and the loop's bookkeeping as
-// JSON (run_progress): output marks, and a triaxial stage's level, start cell and rows.
+// JSON (run_progress): output marks, a triaxial stage's level, start cell and rows, and FIRE's stall watch.
 #include <array>
 #include <cstdint>
 #include <nlohmann/json.hpp>
@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "grainstate/io.hpp"
+#include "run/stall_watch.hpp"
 
 namespace gs::run {
 
@@ -33,10 +34,12 @@ struct ResumePosition {
   std::int64_t stage_first_step = 0;  // step at which that stage began
   OutputMarks output;
   std::optional<TriaxialProgress> triaxial;  // set while a triaxial stage runs
+  StallWatch fire_watch;                     // the FIRE equilibration under way (idle otherwise)
 };
 
 // The JSON of run_progress, keys last_log, last_vtk, frames ([particles, contacts, time] each) and, for a
-// triaxial stage, triaxial_level, triaxial_l0, triaxial_rows, triaxial_level_first_step. `stage` and
+// triaxial stage, triaxial_level, triaxial_l0, triaxial_rows, triaxial_level_first_step, and, for a FIRE
+// equilibration under way, fire_watch ([mark, mark_step, stalled_at]). `stage` and
 // `stage_first_step` are not in it.
 void to_json(nlohmann::json& j, const ResumePosition& p);
 void from_json(const nlohmann::json& j, ResumePosition& p);

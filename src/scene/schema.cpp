@@ -109,6 +109,8 @@ const std::vector<Field<FireSceneParams>>& fire_fields() {
       {"cell_mass", &S::cell_mass, positive("units of m_mean / N"), "inertia of each cell coordinate N a ln L"},
       {"handover", &S::handover, non_negative("0: FIRE from the first step"),
        "FIRE while the criterion with every tolerance times this holds, damped dynamics otherwise"},
+      {"stall_steps", &S::stall_steps, non_negative("0: never"),
+       "steps of FIRE without the worst criterion halving after which the equilibration goes on damped"},
   };
   return f;
 }

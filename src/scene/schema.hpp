@@ -61,7 +61,7 @@ struct MemberTypes<CompressParams> : MembersOf<CompressParams, double, std::int6
 template <>
 struct MemberTypes<TriaxialParams> : MembersOf<TriaxialParams, double, std::int64_t, bool, std::string> {};
 template <>
-struct MemberTypes<FireSceneParams> : MembersOf<FireSceneParams, double, int> {};
+struct MemberTypes<FireSceneParams> : MembersOf<FireSceneParams, double, int, std::int64_t> {};
 template <>
 struct MemberTypes<CundallSceneParams> : MembersOf<CundallSceneParams, double> {};
 template <>

@@ -82,7 +82,7 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     bool equilibrated = false;
     std::string flowed;
     try {
-      equilibrated = ctx.equilibrate(s.stage.name, sigma, level_first + p_.max_steps, p_.method);
+      equilibrated = ctx.equilibrate(s.stage.name, sigma, level_first + p_.max_steps, p_.method).reached;
     } catch (const SimulationError& e) {  // the sample flowed until its cell was too small: the level failed
       if (last_ok.state.particles.id.empty()) throw;
       flowed = e.what();
