@@ -241,21 +241,28 @@ TEST(Campaign, PriorityOrdersReadyRunsAndRaisesTheirSources) {
 }
 
 // The letter's campaign relaxes each run by its procedure's measured method (docs/relaxation.md): A by local
-// damping, D by FIRE, B, C, the sweeps and the triaxial loading by damped dynamics.
+// damping, D by FIRE behind the handover at 100, C's frictional compression and the frictional sweeps by FIRE
+// behind the handover at 10, B, A's sweep and the triaxial loading by damped dynamics.
 TEST(Campaign, LetterRelaxesEachRunByItsProceduresMethod) {
   const fs::path dir = gs::testing::scratch_path("gs_campaign_letter");
   const auto plan = gs::campaign::make_plan(
       gs::campaign::parse_campaign(std::string(GRAINSTATE_SOURCE_DIR) + "/campaigns/letter.toml"), dir.string());
-  const std::map<std::string, std::string> expected = {
-      {"A", "cundall"},       {"B", "damped"},        {"C", "damped"},        {"D", "fire"},
-      {"sweep_A", "damped"},  {"sweep_B", "damped"},  {"sweep_C", "damped"},  {"sweep_D", "damped"},
-      {"triaxial_A", "damped"}};
+  struct Method {
+    std::string word;
+    double handover = 0;  // FIRE's
+  };
+  const std::map<std::string, Method> expected = {
+      {"A", {"cundall"}},          {"B", {"damped"}},           {"C", {"fire", 10}},         {"D", {"fire", 100}},
+      {"sweep_A", {"damped"}},     {"sweep_B", {"fire", 10}},   {"sweep_C", {"fire", 10}},   {"sweep_D", {"fire", 10}},
+      {"triaxial_A", {"damped"}}};
   std::map<std::string, int> seen;
   for (const auto& run : plan.runs) {
     ASSERT_TRUE(expected.count(run.group)) << run.name;
     const gs::Scene scene = gs::parse_scene(run.scene_text, run.name);
     const gs::StageParams& last = scene.stages.back();
-    EXPECT_EQ(*gs::stage_method(last.params), expected.at(run.group)) << run.name << ", stage " << last.name;
+    const Method& m = expected.at(run.group);
+    EXPECT_EQ(*gs::stage_method(last.params), m.word) << run.name << ", stage " << last.name;
+    if (m.word == "fire") EXPECT_EQ(scene.fire.handover, m.handover) << run.name;
     ++seen[run.group];
   }
   EXPECT_EQ(seen.size(), expected.size());

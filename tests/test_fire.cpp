@@ -430,7 +430,8 @@ TEST(FireScene, MethodIsAKnownWordAndFireRelaxesFrictionalScenes) {
 }
 
 // Procedure D relaxes by FIRE behind the damped handover at 100, with steps up to 4 dt0 (five seeds at
-// 1000 and 4000 beads: the damped runs' Phi; docs/relaxation.md); its sweep stays damped (FIRE can stall).
+// 1000 and 4000 beads: the damped runs' Phi; docs/relaxation.md). sweep_D.toml (D from the gas, then
+// decades) stays damped: one handover would serve D and the decades, and the decades need 10.
 TEST(FireScene, ProcedureDRelaxesByFire) {
   const Scene d = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_D.toml", {});
   EXPECT_EQ(*stage_method(d.stages.at(0).params), "fire");
@@ -439,6 +440,26 @@ TEST(FireScene, ProcedureDRelaxesByFire) {
   const Scene sweep = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/sweep_D.toml", {});
   ASSERT_EQ(sweep.stages.size(), 5u);
   for (const auto& st : sweep.stages) EXPECT_EQ(*stage_method(st.params), "damped") << st.name;
+}
+
+// Procedure C's frictional compression relaxes by FIRE behind the handover at 10 (at 100 its backbone was
+// 1.6 standard deviations short at 4000 beads); sweep.toml carries that handover for frictional sweeps and
+// stays damped for frictionless ones (docs/relaxation.md).
+TEST(FireScene, ProcedureCAndFrictionalSweepsHandOverAtTen) {
+  for (const char* name : {"procedure_C.toml", "vibrate.toml"}) {
+    const Scene c = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/" + name, {});
+    EXPECT_EQ(c.stages.back().name, "C") << name;
+    EXPECT_EQ(*stage_method(c.stages.back().params), "fire") << name;
+    for (std::size_t i = 0; i + 1 < c.stages.size(); ++i) {
+      const auto method = stage_method(c.stages[i].params);
+      if (method) EXPECT_EQ(*method, "damped") << name << ", stage " << c.stages[i].name;
+    }
+    EXPECT_EQ(c.fire.handover, 10.0) << name;
+  }
+  const Scene sweep = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/sweep.toml", {});
+  ASSERT_EQ(sweep.stages.size(), 9u);
+  for (const auto& st : sweep.stages) EXPECT_EQ(*stage_method(st.params), "damped") << st.name;
+  EXPECT_EQ(sweep.fire.handover, 10.0);
 }
 
 // `grainstate run --resume` through a FIRE stage: a run killed (SIGKILL) after a checkpoint taken while FIRE
