@@ -240,13 +240,11 @@ TEST(Campaign, PriorityOrdersReadyRunsAndRaisesTheirSources) {
   fs::remove_all(dir);
 }
 
-// The letter's campaign relaxes each run by its procedure's measured method (docs/relaxation.md): A by local
-// damping, D by FIRE behind the handover at 100, C's frictional compression and the frictional sweeps by FIRE
-// behind the handover at 10, B, A's sweep and the triaxial loading by damped dynamics.
+// The letter's and the quick campaigns relax each run by its procedure's measured method
+// (docs/relaxation.md): A by local damping, D by FIRE behind the handover at 100, C's frictional compression
+// and the frictional sweeps by FIRE behind the handover at 10, B, A's sweep and the triaxial loading by damped
+// dynamics.
 TEST(Campaign, LetterRelaxesEachRunByItsProceduresMethod) {
-  const fs::path dir = gs::testing::scratch_path("gs_campaign_letter");
-  const auto plan = gs::campaign::make_plan(
-      gs::campaign::parse_campaign(std::string(GRAINSTATE_SOURCE_DIR) + "/campaigns/letter.toml"), dir.string());
   struct Method {
     std::string word;
     double handover = 0;  // FIRE's
@@ -255,19 +253,24 @@ TEST(Campaign, LetterRelaxesEachRunByItsProceduresMethod) {
       {"A", {"cundall"}},          {"B", {"damped"}},           {"C", {"fire", 10}},         {"D", {"fire", 100}},
       {"sweep_A", {"damped"}},     {"sweep_B", {"fire", 10}},   {"sweep_C", {"fire", 10}},   {"sweep_D", {"fire", 10}},
       {"triaxial_A", {"damped"}}};
-  std::map<std::string, int> seen;
-  for (const auto& run : plan.runs) {
-    ASSERT_TRUE(expected.count(run.group)) << run.name;
-    const gs::Scene scene = gs::parse_scene(run.scene_text, run.name);
-    const gs::StageParams& last = scene.stages.back();
-    const Method& m = expected.at(run.group);
-    EXPECT_EQ(*gs::stage_method(last.params), m.word) << run.name << ", stage " << last.name;
-    if (m.word == "fire") EXPECT_EQ(scene.fire.handover, m.handover) << run.name;
-    ++seen[run.group];
+  for (const std::string campaign : {"letter", "quick"}) {
+    const fs::path dir = gs::testing::scratch_path("gs_campaign_" + campaign);
+    const auto plan = gs::campaign::make_plan(
+        gs::campaign::parse_campaign(std::string(GRAINSTATE_SOURCE_DIR) + "/campaigns/" + campaign + ".toml"),
+        dir.string());
+    std::map<std::string, int> seen;
+    for (const auto& run : plan.runs) {
+      ASSERT_TRUE(expected.count(run.group)) << campaign << ": " << run.name;
+      const gs::Scene scene = gs::parse_scene(run.scene_text, run.name);
+      const gs::StageParams& last = scene.stages.back();
+      const Method& m = expected.at(run.group);
+      EXPECT_EQ(*gs::stage_method(last.params), m.word) << campaign << ": " << run.name << ", stage " << last.name;
+      if (m.word == "fire") EXPECT_EQ(scene.fire.handover, m.handover) << campaign << ": " << run.name;
+      ++seen[run.group];
+    }
+    EXPECT_EQ(seen.size(), expected.size()) << campaign;
+    EXPECT_EQ(seen["C"], seen["A"]) << campaign << ": a C run on every A state";
   }
-  EXPECT_EQ(seen.size(), expected.size());
-  EXPECT_EQ(seen["A"], 5);
-  EXPECT_EQ(seen["C"], 5);
 }
 
 TEST(Campaign, MeanAndSampleStandardDeviation) {

@@ -437,13 +437,14 @@ TEST(FireScene, ProcedureDRelaxesByFire) {
   EXPECT_EQ(*stage_method(d.stages.at(0).params), "fire");
   EXPECT_EQ(d.fire.handover, 100.0);
   EXPECT_EQ(d.fire.dt_max, 4.0);
+  EXPECT_EQ(d.fire.stall_steps, 50000) << "a stalled FIRE stage goes on by damped dynamics";
   const Scene sweep = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/sweep_D.toml", {});
   ASSERT_EQ(sweep.stages.size(), 5u);
   for (const auto& st : sweep.stages) EXPECT_EQ(*stage_method(st.params), "damped") << st.name;
 }
 
-// Procedure C's frictional compression relaxes by FIRE behind the handover at 10 (at 100 its backbone was
-// 1.6 standard deviations short at 4000 beads); sweep.toml carries that handover for frictional sweeps and
+// Procedure C's frictional compression relaxes by FIRE behind the handover at 10 (at 100 its z* was 1.6
+// standard deviations short at 4000 beads); sweep.toml carries that handover for frictional sweeps and
 // stays damped for frictionless ones (docs/relaxation.md).
 TEST(FireScene, ProcedureCAndFrictionalSweepsHandOverAtTen) {
   for (const char* name : {"procedure_C.toml", "vibrate.toml"}) {
@@ -491,9 +492,9 @@ TEST(FireRun, KilledMidFrictionalFireAndResumedIsTheUninterruptedRun) {
 
 // ---- a stalled FIRE equilibration ----
 
-// Procedure D on 300 beads, FIRE given up when its worst criterion has not halved in 100 steps: with this
-// sample FIRE takes over at step 70 600 and stalls at 70 900 (its worst criterion at 3.2 times its tolerance
-// at 70 800, 6 at 70 900), and damped dynamics reaches equilibrium at 71 700.
+// Procedure D on 300 beads, FIRE given up when its worst criterion has not halved in 100 steps: FIRE takes
+// over a few checks before the end, stalls within a few more (a single block without halving is enough), and
+// damped dynamics then needs several blocks to reach equilibrium (the tests check each of these).
 gs::testing::RunArgs stalling_d(std::int64_t stall_steps) {
   return [stall_steps](const std::filesystem::path& out, const std::vector<std::string>& extra) {
     std::vector<std::string> a = {"run", std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_D.toml", "--out",
@@ -542,8 +543,9 @@ TEST(FireStall, TheRestOfAStalledEquilibrationIsDamped) {
   fs::remove_all(dir);
 }
 
-// Stopped at the check where FIRE stalls (FIRE's state still in the engine, the watch stalled) and at the next
-// one (damped dynamics), the resumed runs give up FIRE where the uninterrupted one did and end as it did.
+// Stopped one check before FIRE stalls (the watch's mark in the checkpoint), at the check where it stalls
+// (FIRE's state still in the engine, the watch stalled) and at the next one (damped dynamics), the resumed runs
+// give up FIRE where the uninterrupted one did and end as it did.
 TEST(FireStall, StoppedAtAndAfterTheStallAndResumedIsTheUninterruptedRun) {
   namespace fs = std::filesystem;
   const fs::path dir = gs::testing::fresh_scratch_dir("gs_fire_stall_resume");
@@ -552,19 +554,22 @@ TEST(FireStall, StoppedAtAndAfterTheStallAndResumedIsTheUninterruptedRun) {
   ASSERT_EQ(whole.code, 0) << whole.err;
   const std::int64_t stalled = stall_step(whole.err);
   ASSERT_GT(stalled, 0) << whole.err;
-  for (const std::int64_t stop : {stalled, stalled + 100}) {
+  const auto entry = stage_entry(dir / "whole");
+  ASSERT_GT(entry.at("steps").get<std::int64_t>(), stalled + 100) << "the stage must go on after the last stop";
+  for (const std::int64_t stop : {stalled - 100, stalled, stalled + 100}) {
     const fs::path part = dir / ("part" + std::to_string(stop));
     const auto stopped = gs::testing::run_cli(args(part, {"--quiet", "--stop-after", std::to_string(stop)}));
     ASSERT_EQ(stopped.code, 4) << stopped.err;
     gs::RunPosition pos;
     const auto ck = gs::read_checkpoint((part / "checkpoint.h5").string(), &pos);
     ASSERT_EQ(ck.state.step, stop);
-    EXPECT_EQ(ck.fire.active, stop == stalled) << "FIRE hands over before the block after the stall";
+    EXPECT_EQ(ck.fire.active, stop <= stalled) << "FIRE hands over before the block after the stall";
     const auto watch = nlohmann::json::parse(pos.progress).at("fire_watch");
-    EXPECT_EQ(watch.at(2).get<std::int64_t>(), stalled) << "the checkpoint holds the stall";
+    EXPECT_GE(watch.at(1).get<std::int64_t>(), 0) << "the checkpoint holds the mark";
+    EXPECT_EQ(watch.at(2).get<std::int64_t>(), stop < stalled ? -1 : stalled) << "the checkpoint holds the stall";
     const auto resumed = gs::testing::run_cli(args(part, {"--resume", (part / "checkpoint.h5").string()}));
     ASSERT_EQ(resumed.code, 0) << resumed.err;
-    EXPECT_EQ(stall_step(resumed.err), stop == stalled ? stalled : -1) << resumed.err;
+    EXPECT_EQ(stall_step(resumed.err), stop <= stalled ? stalled : -1) << resumed.err;
     EXPECT_EQ(stage_entry(part).at("fire_stalled_at").get<std::int64_t>(), stalled);
     gs::testing::expect_same_run(dir / "whole", part);
   }

@@ -160,6 +160,7 @@ void RunContext::begin_stage(std::size_t index, std::int64_t first) {
   position_.stage = static_cast<int>(index);
   position_.stage_first_step = first;
   position_.triaxial.reset();
+  position_.fire_watch = StallWatch{};
   guard_.end_source();
 }
 

@@ -32,7 +32,7 @@ double stable_time_step(const Scene& scene, const SampleScales& sc, double press
 // How an equilibration ended.
 struct Equilibration {
   bool reached = false;               // the Agnolin-Roux criterion holds
-  std::int64_t fire_stalled_at = -1;  // the check at which FIRE stalled and damped dynamics took over; -1: none
+  std::int64_t fire_stalled_at = -1;  // the check at which FIRE stalled (damped dynamics after it); -1: none
 };
 
 class RunContext {
