@@ -86,7 +86,7 @@ class RunContext {
   // ("damped", "cundall" or "fire", a stage's `method` key); FIRE that stalls (fire.stall_steps) hands the
   // rest to damped dynamics. The engine steps by damped dynamics afterwards.
   Equilibration equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last,
-                   const std::string& method);
+                            const std::string& method);
   // The engine's relaxation for a stage's `method`: Cundall's alpha from [cundall]; FIRE's cell coordinates
   // scaled by N a and m_mean / N.
   Relaxation relaxation(const std::string& method) const;
