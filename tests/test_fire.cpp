@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <random>
-#include <sstream>
 
 #include "grainstate/io.hpp"
 #include "grainstate/kernels/cell_control.hpp"
@@ -509,12 +508,7 @@ gs::testing::RunArgs stalling_d(std::int64_t stall_steps) {
 }
 
 // The step of the progress line "[D] step N  FIRE stalled ..." of `err`; -1 if there is none.
-std::int64_t stall_step(const std::string& err) {
-  const auto at = err.find("FIRE stalled");
-  if (at == std::string::npos) return -1;
-  const auto line = err.rfind("] step ", at);
-  return std::stoll(err.substr(line + 7));
-}
+std::int64_t stall_step(const std::string& err) { return gs::testing::first_step_with(err, "FIRE stalled"); }
 
 nlohmann::json stage_entry(const std::filesystem::path& out) {
   return nlohmann::json::parse(gs::testing::read_text(out / "summary.json")).at("stages").at(0);

@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cstdint>
 #include <filesystem>
-#include <sstream>
 #include <string>
 
 #include "grainstate/io.hpp"
@@ -33,15 +32,7 @@ std::size_t occurrences(const std::string& text, const std::string& what) {
   return n;
 }
 
-// The step of the first progress line ("[stage] step N ...") of `err` that contains `what`; -1 if none does.
-std::int64_t first_step_with(const std::string& err, const std::string& what) {
-  std::istringstream in(err);
-  for (std::string line; std::getline(in, line);) {
-    const auto at = line.find("] step ");
-    if (line.find(what) != std::string::npos && at != std::string::npos) return std::stoll(line.substr(at + 7));
-  }
-  return -1;
-}
+using gs::testing::first_step_with;
 
 // The run of `args` with its progress lines (no --quiet).
 gs::testing::CliOutcome run_with_progress(std::vector<std::string> args) {

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 #include <signal.h>
@@ -182,6 +183,15 @@ void set_environment(const std::vector<std::string>& env) {
 std::string read_text(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+std::int64_t first_step_with(const std::string& err, const std::string& what) {
+  std::istringstream in(err);
+  for (std::string line; std::getline(in, line);) {
+    const auto at = line.find("] step ");
+    if (line.find(what) != std::string::npos && at != std::string::npos) return std::stoll(line.substr(at + 7));
+  }
+  return -1;
 }
 
 pid_t spawn_cli(const std::vector<std::string>& args, const std::vector<std::string>& env) {

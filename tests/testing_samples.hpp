@@ -88,6 +88,9 @@ struct CliOutcome {
 CliOutcome run_cli(const std::vector<std::string>& args, const CliOptions& options = {});
 // The whole content of a file, byte for byte ("" when it cannot be read).
 std::string read_text(const std::filesystem::path& path);
+// The step of the first progress line ("[stage] step N ...") of a run's stderr `err` that contains `what`;
+// -1 if none does.
+std::int64_t first_step_with(const std::string& err, const std::string& what);
 // The CLI started in the background (stdout and stderr discarded, `env` entries NAME=VALUE set); the caller
 // waits for it (waitpid) or kills it.
 pid_t spawn_cli(const std::vector<std::string>& args, const std::vector<std::string>& env = {});
