@@ -430,7 +430,8 @@ TEST(FireScene, MethodIsAKnownWordAndFireRelaxesFrictionalScenes) {
 
 // Procedure D relaxes by FIRE behind the damped handover at 100, with steps up to 4 dt0 (five seeds at
 // 1000 and 4000 beads: the damped runs' Phi; docs/relaxation.md). sweep_D.toml (D from the gas, then
-// decades) stays damped: one handover would serve D and the decades, and the decades need 10.
+// decades) relaxes every pressure by FIRE behind the handover at 10, which the decades need and which keeps
+// D's statistics too (five seeds at 1000 and 4000 beads).
 TEST(FireScene, ProcedureDRelaxesByFire) {
   const Scene d = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_D.toml", {});
   EXPECT_EQ(*stage_method(d.stages.at(0).params), "fire");
@@ -439,7 +440,9 @@ TEST(FireScene, ProcedureDRelaxesByFire) {
   EXPECT_EQ(d.fire.stall_steps, 50000) << "a stalled FIRE stage goes on by damped dynamics";
   const Scene sweep = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/sweep_D.toml", {});
   ASSERT_EQ(sweep.stages.size(), 5u);
-  for (const auto& st : sweep.stages) EXPECT_EQ(*stage_method(st.params), "damped") << st.name;
+  for (const auto& st : sweep.stages) EXPECT_EQ(*stage_method(st.params), "fire") << st.name;
+  EXPECT_EQ(sweep.fire.handover, 10.0);
+  EXPECT_EQ(sweep.fire.dt_max, 4.0);
 }
 
 // Procedure C's frictional compression relaxes by FIRE behind the handover at 10 (at 100 its z* was 1.6
