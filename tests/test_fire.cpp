@@ -494,8 +494,8 @@ TEST(FireRun, KilledMidFrictionalFireAndResumedIsTheUninterruptedRun) {
 
 // ---- a stalled FIRE equilibration ----
 
-// Procedure D on 300 beads, FIRE given up when its worst criterion has not halved in 100 steps: FIRE takes
-// over a few checks before the end, stalls within a few more (a single block without halving is enough), and
+// Procedure D on 300 beads with FIRE held to steps of 0.05 dt0, so that after the handover it barely moves
+// and its worst criterion cannot halve within `stall_steps` (200: two checks) on any build's trajectory;
 // damped dynamics then needs several blocks to reach equilibrium (the tests check each of these).
 gs::testing::RunArgs stalling_d(std::int64_t stall_steps) {
   return [stall_steps](const std::filesystem::path& out, const std::vector<std::string>& extra) {
@@ -503,7 +503,8 @@ gs::testing::RunArgs stalling_d(std::int64_t stall_steps) {
                                   out.string(), "--backend", "serial"};
     a.insert(a.end(), extra.begin(), extra.end());
     for (const std::string s : {"sample.particles=300", "numerics.sort_interval=0", "output.progress_seconds=0",
-                                "output.log_interval=100", "output.checkpoint_interval=0"})
+                                "output.log_interval=100", "output.checkpoint_interval=0", "fire.dt_start=0.05",
+                                "fire.dt_max=0.05"})
       a.insert(a.end(), {"--set", s});
     a.insert(a.end(), {"--set", "fire.stall_steps=" + std::to_string(stall_steps)});
     return a;
@@ -525,7 +526,7 @@ TEST(FireStall, TheRestOfAStalledEquilibrationIsDamped) {
   EXPECT_EQ(stall_step(never.err), -1) << never.err;
   EXPECT_FALSE(stage_entry(dir / "never").contains("fire_stalled_at"));
 
-  const auto run = gs::testing::run_cli(stalling_d(100)(dir / "stalls", {}));
+  const auto run = gs::testing::run_cli(stalling_d(200)(dir / "stalls", {}));
   ASSERT_EQ(run.code, 0) << run.err;
   const std::int64_t stalled = stall_step(run.err);
   ASSERT_GT(stalled, 0) << run.err;
@@ -546,7 +547,7 @@ TEST(FireStall, TheRestOfAStalledEquilibrationIsDamped) {
 TEST(FireStall, StoppedAtAndAfterTheStallAndResumedIsTheUninterruptedRun) {
   namespace fs = std::filesystem;
   const fs::path dir = gs::testing::fresh_scratch_dir("gs_fire_stall_resume");
-  const auto args = stalling_d(100);
+  const auto args = stalling_d(200);
   const auto whole = gs::testing::run_cli(args(dir / "whole", {}));
   ASSERT_EQ(whole.code, 0) << whole.err;
   const std::int64_t stalled = stall_step(whole.err);

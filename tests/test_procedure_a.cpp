@@ -229,6 +229,50 @@ TEST(Triaxial, FrictionlessSampleUnderDeviatoricLoad) {
   fs::remove_all(out);
 }
 
+// A run stopped (--stop-after) during a level that will fail, after an equilibrated one, and resumed goes back
+// to the equilibrated level's state, as the uninterrupted run does: the resumed stage reads that state from
+// states/triaxial_level0.h5 beside the checkpoint, and refuses to resume without it.
+TEST(Triaxial, StoppedInALevelThatFailsAndResumedEndsInTheLastSustainedOne) {
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_triaxial_fail_resume");
+  const auto args = [](const fs::path& out, const std::vector<std::string>& extra) {
+    std::vector<std::string> a = {"run", std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/triaxial_A.toml", "--out",
+                                  out.string(), "--backend", "serial", "--quiet"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    for (const std::string s : {"sample.from=\"" + gs::testing::small_a_state_path() + "\"", std::string("stages.0.max_steps=1"),
+                                std::string("stages.1.stress_step=0.4"), std::string("stages.1.max_steps=20000"),
+                                std::string("stages.1.moduli=false"), std::string("output.checkpoint_interval=0")})
+      a.insert(a.end(), {"--set", s});
+    return a;
+  };
+  const auto whole = gs::testing::run_cli(args(dir / "whole", {}));
+  ASSERT_EQ(whole.code, 0) << whole.err;
+  const auto summary = nlohmann::json::parse(gs::testing::read_text(dir / "whole" / "summary.json"));
+  const auto& st = summary.at("stages").back();
+  ASSERT_EQ(st.at("rows").size(), 1u) << st.dump();
+  ASSERT_TRUE(st.contains("failure")) << st.dump();
+  ASSERT_TRUE(fs::exists(dir / "whole" / "states" / "triaxial_level0.h5"));
+  // the failing level runs its 20 000 steps from the step the run ends at, the isotropic level's end
+  const std::int64_t stop = summary.at("steps").get<std::int64_t>() + 5000;
+  const fs::path part = dir / "part";
+  ASSERT_EQ(gs::testing::run_cli(args(part, {"--stop-after", std::to_string(stop)})).code, 4);
+  const auto resumed = gs::testing::run_cli(args(part, {"--resume", (part / "checkpoint.h5").string()}));
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  // a resumed run's summary has the stages from the one it resumed in
+  const auto rs = nlohmann::json::parse(gs::testing::read_text(part / "summary.json")).at("stages").back();
+  EXPECT_EQ(rs.at("equilibrium"), st.at("equilibrium"));
+  EXPECT_EQ(rs.at("rows"), st.at("rows"));
+  EXPECT_EQ(rs.at("largest_sustained_ratio"), st.at("largest_sustained_ratio"));
+  gs::testing::expect_same_run(dir / "whole", part);
+
+  const fs::path lost = dir / "lost";
+  ASSERT_EQ(gs::testing::run_cli(args(lost, {"--stop-after", std::to_string(stop)})).code, 4);
+  fs::remove(lost / "states" / "triaxial_level0.h5");
+  const auto refused = gs::testing::run_cli(args(lost, {"--resume", (lost / "checkpoint.h5").string()}));
+  EXPECT_EQ(refused.code, 1) << refused.err;
+  EXPECT_NE(refused.err.find("triaxial_level0.h5"), std::string::npos) << refused.err;
+  fs::remove_all(dir);
+}
+
 // A level where a small sample flows until its cell is too short for the interaction range fails like a level
 // without equilibrium: the loading ends in the last equilibrated level instead of stopping the run. (The
 // 60-bead A state made by damped dynamics is one that flows.)

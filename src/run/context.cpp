@@ -339,12 +339,16 @@ void RunContext::write_frame() {
 // A checkpoint: the engine, plus where the loop stands (stage, its first step, output bookkeeping).
 void RunContext::write_checkpoint() {
   if (!writes()) return;
+  write_checkpoint_to(options.out_dir + "/checkpoint.h5");
+  schedule_->checkpointed(engine->report().step);
+}
+
+void RunContext::write_checkpoint_to(const std::string& path) {
   flush_log();  // every row the checkpoint counts is in log.csv
   ResumePosition pos = position_;
   pos.output = schedule_->marks();
-  gs::write_checkpoint(options.out_dir + "/checkpoint.h5", engine->checkpoint(), engine->snapshot(),
+  gs::write_checkpoint(path, engine->checkpoint(), engine->snapshot(),
                        {scene.source_text, "{}", scene.stages[pos.stage].name}, to_run_position(pos));
-  schedule_->checkpointed(engine->report().step);
 }
 
 void RunContext::flush_log() {

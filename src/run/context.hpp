@@ -94,7 +94,11 @@ class RunContext {
   double force_ratio(const StepReport& r) const;
 
   void write_frame();
+  // DIR/checkpoint.h5, from which --resume continues the run.
   void write_checkpoint();
+  // A checkpoint of the run as it stands at `path` (also a state file), e.g. a triaxial level's state to go
+  // back to; the output schedule does not count it.
+  void write_checkpoint_to(const std::string& path);
   void flush_log();
 
  private:

@@ -5,7 +5,9 @@
 // equilibrated level.
 #include <fmt/format.h>
 
+#include <filesystem>
 #include <memory>
+#include <optional>
 
 #include "grainstate/analysis/fabric.hpp"
 #include "grainstate/kernels/errors.hpp"
@@ -48,6 +50,29 @@ std::vector<double> level_row(const RunContext& ctx, const TriaxialParams& p, co
           static_cast<double>(r.step - level_first)};
 }
 
+// An equilibrated level's checkpoint, written for the stage to go back to (states/STAGE_levelN.h5, also a
+// state file), relative to the run's folder.
+std::string level_state_file(const std::string& stage, int level) {
+  return fmt::format("states/{}_level{}.h5", stage, level);
+}
+
+// The last equilibrated level of a resumed stage: read from the folder of the checkpoint the run resumes from;
+// it must be the state the stage's current level began in.
+EngineCheckpoint resumed_level_state(const RunContext& ctx, const std::string& stage, const TriaxialProgress& tp) {
+  const int level = tp.rows.back().at(0).get<int>();
+  const std::string path =
+      (std::filesystem::path(ctx.options.resume).parent_path() / level_state_file(stage, level)).string();
+  if (!std::filesystem::exists(path))
+    throw IoError(fmt::format("'{}': the state of level {} of stage '{}', which the resumed stage goes back to if a "
+                              "later level fails, is missing beside the checkpoint",
+                              path, level, stage));
+  EngineCheckpoint ck = read_checkpoint(path, nullptr);
+  if (tp.level_first_step >= 0 && ck.state.step != tp.level_first_step)
+    throw IoError(fmt::format("'{}' holds step {}, but level {} of stage '{}' ended at step {}: it is another run's",
+                              path, ck.state.step, level, stage, tp.level_first_step));
+  return ck;
+}
+
 }  // namespace
 
 void TriaxialStage::replay(RunContext& ctx) const { ctx.hold_pressure(p_.pressure); }
@@ -65,14 +90,23 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     for (const auto& row : tp.rows) csv->row(row.get<std::vector<double>>());
     csv->flush();
   }
+  const auto sigma_of = [&](int level) -> std::array<double, 3> {
+    const double x = p_.stress_step * level;
+    return {P * (1 - x / 2), P * (1 - x / 2), P * (1 + x)};
+  };
   double sustained = 0, failed = 0;
   for (const auto& row : tp.rows) sustained = row.at(1).get<double>();
   bool ok = true;
-  EngineCheckpoint last_ok;  // the last equilibrated level: the stage ends there
+  // The last equilibrated level, where the stage ends if a later one fails: the engine is rebuilt from its
+  // checkpoint, which a resumed stage reads back from the level's file.
+  std::optional<EngineCheckpoint> last_ok;
   std::array<double, 3> last_sigma{P, P, P};
+  if (s.resumed && !tp.rows.empty()) {
+    last_ok = resumed_level_state(ctx, s.stage.name, tp);
+    last_sigma = sigma_of(tp.rows.back().at(0).get<int>());
+  }
   for (;; ++tp.level) {
-    const double x = p_.stress_step * tp.level;
-    const std::array<double, 3> sigma = {P * (1 - x / 2), P * (1 - x / 2), P * (1 + x)};
+    const std::array<double, 3> sigma = sigma_of(tp.level);
     const double ratio = sigma[2] / sigma[0];
     if (ratio > p_.max_ratio * (1 + 1e-12)) break;
     ctx.config.cell = ctx.stress_control(sigma);
@@ -84,7 +118,7 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     try {
       equilibrated = ctx.equilibrate(s.stage.name, sigma, level_first + p_.max_steps, p_.method).reached;
     } catch (const SimulationError& e) {  // the sample flowed until its cell was too small: the level failed
-      if (last_ok.state.particles.id.empty()) throw;
+      if (!last_ok) throw;
       flowed = e.what();
     }
     if (!equilibrated) {
@@ -95,15 +129,20 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
         fmt::print(stderr, "[{}] sigma3/sigma1 = {:.4f}: {}; the largest sustained ratio is {:.4f}{}\n", s.stage.name,
                    ratio, flowed.empty() ? fmt::format("no equilibrium within {} steps", p_.max_steps)
                                          : "the sample flowed (" + flowed + ")",
-                   sustained, tp.rows.empty() ? "" : " (the stage ends in that level's state)");
-      if (!last_ok.state.particles.id.empty()) {
+                   sustained, last_ok ? " (the stage ends in that level's state)" : "");
+      if (last_ok) {
+        ctx.config.material = ctx.material;
         ctx.config.cell = ctx.stress_control(last_sigma);
-        ctx.engine = make_engine(last_ok, ctx.config);
+        ctx.engine = make_engine(*last_ok, ctx.config);
       }
       break;
     }
     last_ok = ctx.engine->checkpoint();
     last_sigma = sigma;
+    if (ctx.writes()) {  // as a checkpoint at this step would be: the level not yet recorded
+      std::filesystem::create_directories(ctx.options.out_dir + "/states");
+      ctx.write_checkpoint_to(ctx.options.out_dir + "/" + level_state_file(s.stage.name, tp.level));
+    }
     const std::vector<double> row = level_row(ctx, p_, tp, s.stage.name, ratio, level_first);
     if (csv) {
       csv->row(row);
@@ -118,7 +157,7 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
   entry["levels"] = tp.rows.size();
   entry["columns"] = kTriaxialColumns;
   entry["rows"] = tp.rows;
-  return {ok || !last_ok.state.particles.id.empty(), ctx.engine->report().step - s.first_step};
+  return {ok || last_ok.has_value(), ctx.engine->report().step - s.first_step};
 }
 
 const char* TriaxialStage::end_text(bool) { return "triaxial loading ended"; }
