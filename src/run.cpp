@@ -24,7 +24,7 @@ void finish_stage(run::RunContext& ctx, const StageParams& stage, std::size_t k,
     fmt::print(stderr, "[{}] {} after {} steps ({:.1f} s)\n", stage.name, what, sr.steps, sr.wall_seconds);
     if (sj.contains("unmet"))
       fmt::print(stderr, "[{}] unmet at the last check: {} (raise stages.{}.max_steps, or the tolerance named)\n",
-                 stage.name, sj["unmet"].get<std::string>(), k);
+                 stage.name, sj["unmet"].get<std::string>(), stage.entry);
   }
   sj["steps"] = sr.steps;
   sj["equilibrium"] = sr.equilibrium;

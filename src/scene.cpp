@@ -329,7 +329,9 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
     throw SceneError(fmt::format("{}: 'stages' must be a non-empty array of tables ([[stages]])", origin));
   std::vector<std::size_t> entry;  // the [[stages]] entry of each stage (a pressure list makes several)
   for (std::size_t k = 0; k < arr->size(); ++k) {
+    const std::size_t first = s.stages.size();
     parse_stage(*arr->get(k)->as_table(), k, origin, s.stages);
+    for (std::size_t i = first; i < s.stages.size(); ++i) s.stages[i].entry = k;
     entry.resize(s.stages.size(), k);
   }
   std::map<std::string, std::size_t> names;

@@ -16,6 +16,7 @@
 #include "grainstate/run.hpp"
 #include "testing_samples.hpp"
 #include "grainstate/scene.hpp"
+#include "scene/compare.hpp"
 #include "testing_paths.hpp"
 
 namespace fs = std::filesystem;
@@ -61,6 +62,22 @@ TEST(Scene, ErrorsNameTheKey) {
   EXPECT_NE(error_of(kMinimal, {"sample.from=\"s.h5\"", "sample.replicate=0"}).find("sample.replicate"),
             std::string::npos);
   EXPECT_EQ(error_of(kMinimal, {"sample.from=\"s.h5\"", "sample.replicate=3"}), "");
+}
+
+// A pressure list makes several stages of one [[stages]] entry; each knows its entry, and a key that differs
+// between two scenes (a resume's check) is named as in the file, once.
+TEST(Scene, StagesOfAPressureListNameTheirEntry) {
+  const std::string toml = "[[stages]]\nname = \"p\"\npressure = [1e4, 1e5, 1e6]\n"
+                           "[[stages]]\ntype = \"dilate\"\nfactor = 1.1\n";
+  const gs::Scene a = gs::parse_scene(toml, "a.toml");
+  ASSERT_EQ(a.stages.size(), 4u);
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_EQ(a.stages[k].entry, 0u) << a.stages[k].name;
+  EXPECT_EQ(a.stages[3].entry, 1u);
+  const gs::Scene b = gs::parse_scene(toml, "b.toml", {"stages.0.max_steps=5", "stages.1.factor=1.2"});
+  const auto d = gs::scene_differences(a, b);
+  ASSERT_EQ(d.size(), 2u);
+  EXPECT_EQ(d[0].key, "stages.0.max_steps");
+  EXPECT_EQ(d[1].key, "stages.1.factor");
 }
 
 TEST(GranularGas, IsSeededAndOverlapFree) {

@@ -107,6 +107,8 @@ const std::string* stage_method(const StageKindParams& p);
 // Stages run in order on one sample. Material overrides (friction, damping_ratio) hold from their stage on.
 struct StageParams {
   std::string name;
+  std::size_t entry = 0;                // its [[stages]] entry in the scene file, the k of stages.k.KEY (a
+                                        // pressure list makes several stages of one entry)
   std::optional<double> friction;       // unset: unchanged
   std::optional<double> damping_ratio;  // unset: unchanged
   bool save_state = false;              // write DIR/states/NAME.h5 at the end of the stage

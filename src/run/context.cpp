@@ -84,7 +84,7 @@ void check_time_steps(const Scene& scene, const SampleScales& sc) {
       throw SceneError(fmt::format(
           "the time step of stage '{}' is {:g} s: material.young_modulus ({:g} Pa), sample.density (bead mass {:g} "
           "kg) and stages.{}.pressure ({:g} Pa) give no finite contact stiffness or period; check them",
-          scene.stages[k].name, dt, scene.material.young_modulus, sc.m_min, k, pressure));
+          scene.stages[k].name, dt, scene.material.young_modulus, sc.m_min, scene.stages[k].entry, pressure));
   }
 }
 }  // namespace

@@ -50,10 +50,13 @@ class RunContext {
   std::int64_t first_step = 0;  // the engine's step when this process started (a state carries its count)
 
   MaterialParams material;  // in force: the scene's, with the stages' overrides so far
-  // The configuration of the last engine built: its material is the one at that build (stages change the
-  // live engine's through set_material), its time step the first one of the run.
+  // The configuration for the next engine a stage builds: its time step is the run's first, its cell control
+  // the last one set; its material is the one at the last build (stages change the live engine's through
+  // set_material), so a stage that builds an engine sets config.material = material first.
   EngineConfig config;
-  double target = 0;  // the pressure of the last compress or triaxial stage (the first stage's before)
+  // The pressure of the last compress or triaxial stage; before one, the first stage's, or the default
+  // pressure (1e4 Pa) when the scene starts with a dilate or shake stage.
+  double target = 0;
   std::unique_ptr<Engine> engine;
   AgnolinRoux equilibrium;
 
@@ -88,7 +91,7 @@ class RunContext {
   Equilibration equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last,
                             const std::string& method);
   // The engine's relaxation for a stage's `method`: Cundall's alpha from [cundall]; FIRE's cell coordinates
-  // scaled by N a and m_mean / N.
+  // scaled by N a and fire.cell_mass m_mean / N.
   Relaxation relaxation(const std::string& method) const;
   // The largest net force over a^2 P.
   double force_ratio(const StepReport& r) const;

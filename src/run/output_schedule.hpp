@@ -25,7 +25,7 @@ class OutputSchedule {
   bool frame_due(std::int64_t step) const;
   void framed(std::int64_t step) { marks_.last_vtk = step; }
   bool progress_due(Clock::time_point now) const;
-  // Steps per second since the last progress line; then that line is the last.
+  // Steps per second since the last progress line (progressed() then makes the new line the last).
   double progress_rate(std::int64_t step, Clock::time_point now) const;
   void progressed(std::int64_t step, Clock::time_point now);
   bool checkpoint_due(std::int64_t step) const;

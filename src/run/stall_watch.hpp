@@ -21,8 +21,8 @@ struct StallWatch {
 
   // FIRE starts (again, after a lost handover): the next check sets the first mark.
   void restart() { mark_step = -1; }
-  // A check of FIRE at `step` with the criteria `u`; true when FIRE has stalled at this check (stall_steps
-  // 0: never).
+  // A check of FIRE at `step` with the criteria `u`; true once FIRE has stalled, at this check or an earlier
+  // one (stall_steps 0: never).
   bool check(const Unmet& u, std::int64_t step, std::int64_t stall_steps);
   bool stalled() const { return stalled_at >= 0; }
   bool idle() const { return mark_step < 0 && stalled_at < 0; }  // nothing a checkpoint needs to keep

@@ -36,8 +36,9 @@ void compare_fields(const std::string& prefix, const std::vector<schema::Field<S
         f.member);
 }
 
-void compare_stage(std::size_t k, const StageParams& a, const StageParams& b, std::vector<SceneDifference>& out) {
-  const std::string prefix = fmt::format("stages.{}.", k);
+// Keys named as in the scene file: stages.ENTRY.KEY, ENTRY the stage's [[stages]] entry.
+void compare_stage(const StageParams& a, const StageParams& b, std::vector<SceneDifference>& out) {
+  const std::string prefix = fmt::format("stages.{}.", a.entry);
   if (a.kind() != b.kind()) {
     out.push_back({prefix + "type", kind_name(a.kind()), kind_name(b.kind())});
     return;
@@ -63,8 +64,13 @@ std::vector<SceneDifference> scene_differences(const Scene& a, const Scene& b) {
   compare_fields("output.", schema::output_fields(), a.output, b.output, out);
   if (a.stages.size() != b.stages.size())
     out.push_back({"stages", fmt::format("{} stages", a.stages.size()), fmt::format("{} stages", b.stages.size())});
-  for (std::size_t k = 0; k < std::min(a.stages.size(), b.stages.size()); ++k)
-    compare_stage(k, a.stages[k], b.stages[k], out);
+  for (std::size_t k = 0; k < std::min(a.stages.size(), b.stages.size()); ++k) {
+    std::vector<SceneDifference> stage;
+    compare_stage(a.stages[k], b.stages[k], stage);
+    for (auto& d : stage)  // a key of a pressure list's entry differs in each of its stages: named once
+      if (std::none_of(out.begin(), out.end(), [&](const SceneDifference& o) { return o.key == d.key; }))
+        out.push_back(std::move(d));
+  }
   return out;
 }
 

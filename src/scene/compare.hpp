@@ -1,6 +1,7 @@
 #pragma once
 // Two resolved scenes compared key by key (every key of the schema's table, defaults filled in, each stage's
-// keys by index): what a resumed run checks against the scene its checkpoint was written with.
+// keys named by its [[stages]] entry): what a resumed run checks against the scene its checkpoint was written
+// with.
 #include <string>
 #include <vector>
 

@@ -40,7 +40,7 @@ StageOutcome ShakeStage::run(RunContext& ctx, const StageRun& s, nlohmann::json&
   }
   const std::int64_t first = s.resumed ? s.first_step : ctx.engine->report().step;
   ctx.restart_stage_at(first);
-  ctx.set_energy_source({energy_put_in(ctx, p_), fmt::format("stages.{}.velocity", s.index), p_.velocity});
+  ctx.set_energy_source({energy_put_in(ctx, p_), fmt::format("stages.{}.velocity", s.stage.entry), p_.velocity});
   StageOutcome out;
   double max_overlap = 0;
   while (ctx.engine->report().step - first < p_.max_steps) {

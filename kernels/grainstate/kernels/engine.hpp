@@ -88,7 +88,8 @@ std::unique_ptr<Engine> make_engine(const State& initial, const EngineConfig& co
 // pairs i < j by particle index); pairs not in it start with none. Frictionless engines ignore it.
 std::unique_ptr<Engine> make_engine(const State& initial, const EngineConfig& config,
                                     const std::vector<Contact>& history);
-// Continues exactly where checkpoint() left off (the config's contact model must match the checkpoint's).
+// Continues exactly where checkpoint() left off, with the checkpoint's contact model whatever the config's
+// (a frictionless checkpoint with friction in the config is refused).
 std::unique_ptr<Engine> make_engine(const EngineCheckpoint& checkpoint, const EngineConfig& config);
 std::vector<std::string> available_backends();
 

@@ -1,7 +1,8 @@
 #pragma once
 // The FIRE 2.0 controller (engine.hpp, FireParams): host scalars only. Once per step it reads the sums of
 // the last force evaluation over every degree of freedom (beads and cell coordinates) and decides the
-// step: whether to reset (F.v <= 0: half a step back, velocities zeroed, mixing restarted, step shrunk),
+// step: whether to reset (F.v <= 0: half a step back, velocities zeroed, mixing restarted and, after the
+// first n_delay steps, the step shrunk),
 // the step size, and the mixing v <- (1 - alpha) v' + alpha |v'| F / |F| of the Euler velocity
 // v' = keep v + dt F / m.
 #include <cmath>

@@ -22,7 +22,7 @@ struct FireParams {
   int n_delay = 20;           // steps with F.v > 0 before the step grows (and, from the start, before it shrinks)
 };
 
-// The cell coordinates' scale and inertia under FIRE (the run uses N a and m_mean / N).
+// The cell coordinates' scale and inertia under FIRE (the run uses N a and fire.cell_mass m_mean / N).
 struct FireCell {
   double length = 1.0;  // m
   double mass = 1.0;    // kg
