@@ -17,6 +17,7 @@
 #include <thread>
 #include <vector>
 
+#include "grainstate/io.hpp"
 #include "testing_paths.hpp"
 #include "testing_samples.hpp"
 
@@ -455,6 +456,19 @@ TEST(HostileInput, ResumeWithAnotherSceneIsRefusedNamingTheKeys) {
   // when progress lines and checkpoints come may change
   const auto allowed = run({"output.progress_seconds=1", "output.checkpoint_interval=100"});
   EXPECT_EQ(allowed.code, 0) << allowed.err;
+  // a checkpoint whose run position is not JSON of one (checksummed: written so, not damaged): bad input
+  const std::string ck = (f.out / "checkpoint.h5").string();
+  gs::RunPosition pos;
+  gs::StateFileInfo info;
+  const auto engine = gs::read_checkpoint(ck, &pos, &info);
+  const gs::Snapshot view = gs::read_state(ck);
+  for (const std::string progress : {"[1, 2", "{\"last_log\": \"soon\"}"}) {
+    pos.progress = progress;
+    gs::write_checkpoint(ck, engine, view, info, pos);
+    const auto bad = f.run({"--resume", ck});
+    EXPECT_EQ(bad.code, 1) << progress << ": " << bad.err;
+    EXPECT_NE(bad.err.find("run_progress"), std::string::npos) << bad.err;
+  }
 }
 
 // A shake stage drives its collisions with stages.N.velocity: fast shaking runs, and one that crushes the

@@ -143,7 +143,12 @@ RunContext::Start RunContext::load_start(const Scene& scene, const RunOptions& o
     if (pos.stage < 0 || pos.stage >= static_cast<int>(scene.stages.size()))
       throw IoError(fmt::format("checkpoint '{}' stands at stage {}, which this scene does not have", opt.resume,
                                 pos.stage));
-    s.resume = from_run_position(pos);
+    try {
+      s.resume = from_run_position(pos);
+    } catch (const nlohmann::json::exception& e) {  // checksummed, so written so by another program
+      throw IoError(fmt::format("checkpoint '{}': its run_progress text is not a run's position: {}", opt.resume,
+                                e.what()));
+    }
     s.initial = s.checkpoint.state;
   } else if (scene.sample.from.empty()) {
     s.initial = make_granular_gas(scene.sample);
