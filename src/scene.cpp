@@ -228,6 +228,7 @@ void parse_stage(const toml::table& table, std::size_t k, const std::string& ori
   const auto kind = schema::stage_kind(type);
   require(kind.has_value(), t, "type", schema::kTypeError);
   StageParams st;
+  st.entry = k;
   t.read(schema::stage_fields(), st);
   const std::vector<double> sweep = pressure_list(t, table, *kind);
   switch (*kind) {
@@ -327,21 +328,15 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
   const toml::array* arr = n->as_array();
   if (!arr || arr->empty() || !arr->is_array_of_tables())
     throw SceneError(fmt::format("{}: 'stages' must be a non-empty array of tables ([[stages]])", origin));
-  std::vector<std::size_t> entry;  // the [[stages]] entry of each stage (a pressure list makes several)
-  for (std::size_t k = 0; k < arr->size(); ++k) {
-    const std::size_t first = s.stages.size();
-    parse_stage(*arr->get(k)->as_table(), k, origin, s.stages);
-    for (std::size_t i = first; i < s.stages.size(); ++i) s.stages[i].entry = k;
-    entry.resize(s.stages.size(), k);
-  }
+  for (std::size_t k = 0; k < arr->size(); ++k) parse_stage(*arr->get(k)->as_table(), k, origin, s.stages);
   std::map<std::string, std::size_t> names;
-  for (std::size_t i = 0; i < s.stages.size(); ++i) {
-    const auto [first, fresh] = names.emplace(s.stages[i].name, entry[i]);
+  for (const StageParams& st : s.stages) {
+    const auto [first, fresh] = names.emplace(st.name, st.entry);
     if (fresh) continue;
-    const std::size_t a = first->second, b = entry[i];
+    const std::size_t a = first->second, b = st.entry;
     throw SceneError(fmt::format("{}: two stages are named '{}' ({}): stage names must be unique, they name the "
                                  "state files",
-                                 origin, s.stages[i].name,
+                                 origin, st.name,
                                  a == b ? fmt::format("stages.{}.pressure repeats a pressure", a)
                                         : fmt::format("stages.{}.name and stages.{}.name", a, b)));
   }

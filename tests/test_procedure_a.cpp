@@ -238,10 +238,11 @@ TEST(Triaxial, StoppedInALevelThatFailsAndResumedEndsInTheLastSustainedOne) {
     std::vector<std::string> a = {"run", std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/triaxial_A.toml", "--out",
                                   out.string(), "--backend", "serial", "--quiet"};
     a.insert(a.end(), extra.begin(), extra.end());
-    for (const std::string s : {"sample.from=\"" + gs::testing::small_a_state_path() + "\"", std::string("stages.0.max_steps=1"),
-                                std::string("stages.1.stress_step=0.4"), std::string("stages.1.max_steps=20000"),
-                                std::string("stages.1.moduli=false"), std::string("output.checkpoint_interval=0")})
-      a.insert(a.end(), {"--set", s});
+    const std::vector<std::string> sets = {"sample.from=\"" + gs::testing::small_a_state_path() + "\"",
+                                           "stages.0.max_steps=1", "stages.1.stress_step=0.4",
+                                           "stages.1.max_steps=20000", "stages.1.moduli=false",
+                                           "output.checkpoint_interval=0"};
+    for (const std::string& s : sets) a.insert(a.end(), {"--set", s});
     return a;
   };
   const auto whole = gs::testing::run_cli(args(dir / "whole", {}));

@@ -98,13 +98,9 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
   for (const auto& row : tp.rows) sustained = row.at(1).get<double>();
   bool ok = true;
   // The last equilibrated level, where the stage ends if a later one fails: the engine is rebuilt from its
-  // checkpoint, which a resumed stage reads back from the level's file.
+  // checkpoint (a resumed stage reads it back from the level's file); its level is the last row's.
   std::optional<EngineCheckpoint> last_ok;
-  std::array<double, 3> last_sigma{P, P, P};
-  if (s.resumed && !tp.rows.empty()) {
-    last_ok = resumed_level_state(ctx, s.stage.name, tp);
-    last_sigma = sigma_of(tp.rows.back().at(0).get<int>());
-  }
+  if (s.resumed && !tp.rows.empty()) last_ok = resumed_level_state(ctx, s.stage.name, tp);
   for (;; ++tp.level) {
     const std::array<double, 3> sigma = sigma_of(tp.level);
     const double ratio = sigma[2] / sigma[0];
@@ -132,13 +128,12 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
                    sustained, last_ok ? " (the stage ends in that level's state)" : "");
       if (last_ok) {
         ctx.config.material = ctx.material;
-        ctx.config.cell = ctx.stress_control(last_sigma);
+        ctx.config.cell = ctx.stress_control(sigma_of(tp.rows.back().at(0).get<int>()));
         ctx.engine = make_engine(*last_ok, ctx.config);
       }
       break;
     }
     last_ok = ctx.engine->checkpoint();
-    last_sigma = sigma;
     if (ctx.writes()) {  // as a checkpoint at this step would be: the level not yet recorded
       std::filesystem::create_directories(ctx.options.out_dir + "/states");
       ctx.write_checkpoint_to(ctx.options.out_dir + "/" + level_state_file(s.stage.name, tp.level));
