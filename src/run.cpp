@@ -81,9 +81,10 @@ nlohmann::json summary_json(const run::RunContext& ctx, const RunResult& result,
   j["neighbor_rebuilds"] = r.rebuilds;
   j["neighbor_seconds"] = engine.neighbor_seconds();
   j["device_bytes"] = engine.device_bytes();
-  // steps run by this process (`steps` counts from the first state of the sample's history)
-  j["particle_steps_per_second"] =
-      static_cast<double>(result.steps - ctx.first_step) * ctx.n_particles / result.wall_seconds;
+  // steps run by this process (`steps` counts from the first state of the sample's history), those gone back
+  // over included
+  j["particle_steps_per_second"] = static_cast<double>(result.steps - ctx.first_step + ctx.steps_undone()) *
+                                   ctx.n_particles / result.wall_seconds;
   j["seed"] = scene.sample.seed;
   j["kinetic_energy"] = r.kinetic_energy;
   j["elastic_energy"] = r.elastic_energy;

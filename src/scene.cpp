@@ -37,6 +37,10 @@ class Table {
     } else if constexpr (std::is_same_v<T, std::string>) {
       if (!n->is_string()) fail(key, "must be a string");
       out = n->as_string()->get();
+    } else if constexpr (std::is_same_v<T, RelaxationMethod>) {
+      const auto m = n->is_string() ? method_of_word(n->as_string()->get()) : std::nullopt;
+      if (!m) fail(key, std::string("must be ") + kMethodWords);
+      out = *m;
     } else if constexpr (std::is_floating_point_v<T>) {
       if (n->is_integer()) out = static_cast<T>(n->as_integer()->get());
       else if (n->is_floating_point()) out = static_cast<T>(n->as_floating_point()->get());
@@ -238,8 +242,6 @@ void parse_stage(const toml::table& table, std::size_t k, const std::string& ori
     case StageKind::Shake: st.params = ShakeParams{}; break;
   }
   std::visit([&](auto& p) { t.read(schema::kind_fields(&p), p); }, st.params);
-  if (const std::string* m = stage_method(st.params))
-    require(*m == "damped" || *m == "cundall" || *m == "fire", t, "method", std::string("must be ") + kMethodWords);
   reject_other_kinds_keys(t, *kind);
   if (st.name.empty()) st.name = fmt::format("{}{}", type, k);
   require(valid_name(st.name), t, "name", kNameRule);
@@ -260,10 +262,25 @@ void parse_stage(const toml::table& table, std::size_t k, const std::string& ori
 
 const char* const kMethodWords = "\"damped\", \"cundall\" or \"fire\"";
 
-const std::string* stage_method(const StageKindParams& p) {
-  if (const auto* c = std::get_if<CompressParams>(&p)) return &c->method;
-  if (const auto* t = std::get_if<TriaxialParams>(&p)) return &t->method;
-  return nullptr;
+const char* method_word(RelaxationMethod m) {
+  switch (m) {
+    case RelaxationMethod::Damped: return "damped";
+    case RelaxationMethod::Cundall: return "cundall";
+    case RelaxationMethod::Fire: return "fire";
+  }
+  return "?";
+}
+
+std::optional<RelaxationMethod> method_of_word(const std::string& word) {
+  for (auto m : {RelaxationMethod::Damped, RelaxationMethod::Cundall, RelaxationMethod::Fire})
+    if (word == method_word(m)) return m;
+  return std::nullopt;
+}
+
+std::optional<RelaxationMethod> stage_method(const StageKindParams& p) {
+  if (const auto* c = std::get_if<CompressParams>(&p)) return c->method;
+  if (const auto* t = std::get_if<TriaxialParams>(&p)) return t->method;
+  return std::nullopt;
 }
 
 const char* kind_name(StageKind kind) {

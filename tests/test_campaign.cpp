@@ -264,7 +264,8 @@ TEST(Campaign, LetterRelaxesEachRunByItsProceduresMethod) {
       const gs::Scene scene = gs::parse_scene(run.scene_text, run.name);
       const gs::StageParams& last = scene.stages.back();
       const Method& m = expected.at(run.group);
-      EXPECT_EQ(*gs::stage_method(last.params), m.word) << campaign << ": " << run.name << ", stage " << last.name;
+      EXPECT_EQ(gs::method_word(*gs::stage_method(last.params)), m.word)
+          << campaign << ": " << run.name << ", stage " << last.name;
       if (m.word == "fire") EXPECT_EQ(scene.fire.handover, m.handover) << campaign << ": " << run.name;
       ++seen[run.group];
     }

@@ -133,7 +133,7 @@ EngineConfig frictional(EngineConfig c, double mu = 0.3) {
 
 Relaxation fire_for(int n) {
   Relaxation r;
-  r.method = Relaxation::Method::Fire;
+  r.method = RelaxationMethod::Fire;
   r.fire.f_alpha = 0.9;
   r.cell.length = n * kDiameter;
   r.cell.mass = bead_mass() / n;
@@ -434,13 +434,13 @@ TEST(FireScene, MethodIsAKnownWordAndFireRelaxesFrictionalScenes) {
 // D's statistics too (five seeds at 1000 and 4000 beads).
 TEST(FireScene, ProcedureDRelaxesByFire) {
   const Scene d = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_D.toml", {});
-  EXPECT_EQ(*stage_method(d.stages.at(0).params), "fire");
+  EXPECT_EQ(stage_method(d.stages.at(0).params), RelaxationMethod::Fire);
   EXPECT_EQ(d.fire.handover, 100.0);
   EXPECT_EQ(d.fire.dt_max, 4.0);
   EXPECT_EQ(d.fire.stall_steps, 50000) << "a stalled FIRE stage goes on by damped dynamics";
   const Scene sweep = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/sweep_D.toml", {});
   ASSERT_EQ(sweep.stages.size(), 5u);
-  for (const auto& st : sweep.stages) EXPECT_EQ(*stage_method(st.params), "fire") << st.name;
+  for (const auto& st : sweep.stages) EXPECT_EQ(stage_method(st.params), RelaxationMethod::Fire) << st.name;
   EXPECT_EQ(sweep.fire.handover, 10.0);
   EXPECT_EQ(sweep.fire.dt_max, 4.0);
 }
@@ -452,16 +452,16 @@ TEST(FireScene, ProcedureCAndFrictionalSweepsHandOverAtTen) {
   for (const char* name : {"procedure_C.toml", "vibrate.toml"}) {
     const Scene c = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/" + name, {});
     EXPECT_EQ(c.stages.back().name, "C") << name;
-    EXPECT_EQ(*stage_method(c.stages.back().params), "fire") << name;
+    EXPECT_EQ(stage_method(c.stages.back().params), RelaxationMethod::Fire) << name;
     for (std::size_t i = 0; i + 1 < c.stages.size(); ++i) {
       const auto method = stage_method(c.stages[i].params);
-      if (method) EXPECT_EQ(*method, "damped") << name << ", stage " << c.stages[i].name;
+      if (method) EXPECT_EQ(*method, RelaxationMethod::Damped) << name << ", stage " << c.stages[i].name;
     }
     EXPECT_EQ(c.fire.handover, 10.0) << name;
   }
   const Scene sweep = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/sweep.toml", {});
   ASSERT_EQ(sweep.stages.size(), 9u);
-  for (const auto& st : sweep.stages) EXPECT_EQ(*stage_method(st.params), "damped") << st.name;
+  for (const auto& st : sweep.stages) EXPECT_EQ(stage_method(st.params), RelaxationMethod::Damped) << st.name;
   EXPECT_EQ(sweep.fire.handover, 10.0);
 }
 

@@ -1,4 +1,4 @@
-// Cundall's local non-viscous damping (Relaxation::Method::Cundall): the analytic decay of an oscillation,
+// Cundall's local non-viscous damping (RelaxationMethod::Cundall): the analytic decay of an oscillation,
 // independent of its amplitude, the energy ledger with the damping's work, backend and restart identity,
 // frictional engines, and the stage method in scenes.
 #include <gtest/gtest.h>
@@ -23,7 +23,7 @@ using gs::testing::kYoung;
 
 Relaxation cundall(double alpha) {
   Relaxation r;
-  r.method = Relaxation::Method::Cundall;
+  r.method = RelaxationMethod::Cundall;
   r.local_damping = alpha;
   return r;
 }
@@ -244,11 +244,11 @@ TEST(LocalDampingRun, KilledMidStageAndResumedIsTheUninterruptedRun) {
 TEST(LocalDampingScene, ProcedureAScenesRelaxByLocalDamping) {
   for (const char* name : {"procedure_A.toml", "default.toml", "triaxial_A.toml"}) {
     const Scene s = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/" + name, {});
-    EXPECT_EQ(*stage_method(s.stages.at(0).params), "cundall") << name;
+    EXPECT_EQ(stage_method(s.stages.at(0).params), RelaxationMethod::Cundall) << name;
     EXPECT_EQ(s.cundall.handover, 100.0) << name;
   }
   const Scene t = load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/triaxial_A.toml", {});
-  EXPECT_EQ(*stage_method(t.stages.at(1).params), "damped");
+  EXPECT_EQ(stage_method(t.stages.at(1).params), RelaxationMethod::Damped);
 }
 
 }  // namespace

@@ -224,6 +224,14 @@ TEST(Triaxial, FrictionlessSampleUnderDeviatoricLoad) {
   EXPECT_EQ(fs1["rows"].size(), 1u) << fs1.dump();
   EXPECT_DOUBLE_EQ(fs1["largest_sustained_ratio"].get<double>(), 1.0);
   EXPECT_NEAR(fs1["failed_ratio"].get<double>(), 1.4 / 0.8, 1e-12);
+  ASSERT_EQ(fs1["failure"], "no equilibrium within max_steps") << fs1.dump();
+  EXPECT_EQ(fs1["steps"].get<std::int64_t>(), fs1["rows"][0][19].get<std::int64_t>() + 20000)
+      << "the stage's steps: the isotropic level's and the failed level's budget, which it went back over";
+  const double ran = fs1["steps"].get<double>() + f.summary["stages"][0]["steps"].get<double>();
+  EXPECT_NEAR(f.summary["particle_steps_per_second"].get<double>() * f.summary["wall_seconds"].get<double>() /
+                  f.summary["particles"].get<double>(),
+              ran, 1e-6 * ran)
+      << "the throughput counts every step run";
   const auto& fsig = f.measurements.stress;
   EXPECT_NEAR(fsig[2][2] / fsig[0][0], 1.0, 1e-3) << "ends in the isotropic level, not mid-flow";
   fs::remove_all(out);

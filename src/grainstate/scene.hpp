@@ -11,6 +11,7 @@
 
 #include "grainstate/kernels/contact_formulas.hpp"
 #include "grainstate/kernels/fire_params.hpp"
+#include "grainstate/kernels/relaxation_method.hpp"
 
 namespace gs {
 
@@ -72,16 +73,18 @@ struct CundallSceneParams {
   double handover = 100.0;
 };
 
-// How a stress-controlled stage equilibrates: "damped" (velocity Verlet with the contact dashpots), "cundall"
-// (the same steps, Cundall's local damping in place of the dashpots, after a damped handover) or "fire" (FIRE
-// relaxation after a damped handover).
-extern const char* const kMethodWords;  // the allowed values, for messages and docs
+// How a stress-controlled stage equilibrates, the words of its `method` key: "damped" (velocity Verlet with the
+// contact dashpots), "cundall" (the same steps, Cundall's local damping in place of the dashpots, after a damped
+// handover) or "fire" (FIRE relaxation after a damped handover).
+extern const char* const kMethodWords;  // the allowed words, for messages and docs
+const char* method_word(RelaxationMethod m);
+std::optional<RelaxationMethod> method_of_word(const std::string& word);  // none: not a method's word
 
 // Each kind owns its keys; a key of another kind in a stage is an error naming it.
 struct CompressParams {  // isotropic stress control to `pressure` until equilibrium
   double pressure = 1e4;  // Pa
   std::int64_t max_steps = 2000000;
-  std::string method = "damped";
+  RelaxationMethod method = RelaxationMethod::Damped;
   bool moduli = false;  // stiffness-matrix moduli (B, G, V_P, V_S) of the final state in the summary entry
 };
 struct TriaxialParams {  // constant mean stress, sigma_3 raised level by level
@@ -90,7 +93,7 @@ struct TriaxialParams {  // constant mean stress, sigma_3 raised level by level
   double stress_step = 0.02;       // sigma_3 rises by this fraction of P per level (sigma_1 = sigma_2 fall by half)
   double max_ratio = 3.0;          // last level at or below this sigma_3 / sigma_1
   bool moduli = true;              // stiffness-matrix moduli (C11, C33) at every level
-  std::string method = "damped";
+  RelaxationMethod method = RelaxationMethod::Damped;
 };
 struct DilateParams {  // every coordinate and the cell scaled: all contacts open
   double factor = 1.005;
@@ -102,7 +105,7 @@ struct ShakeParams {  // random velocities, then elastic frictionless collisions
 };
 using StageKindParams = std::variant<CompressParams, TriaxialParams, DilateParams, ShakeParams>;
 // The `method` of a compress or triaxial stage; none for the other kinds.
-const std::string* stage_method(const StageKindParams& p);
+std::optional<RelaxationMethod> stage_method(const StageKindParams& p);
 
 // Stages run in order on one sample. Material overrides (friction, damping_ratio) hold from their stage on.
 struct StageParams {

@@ -221,15 +221,11 @@ void RunContext::after_check(const std::string& stage, const StepReport& r, bool
   if (schedule_->checkpoint_due(r.step)) write_checkpoint();
 }
 
-Relaxation RunContext::relaxation(const std::string& method) const {
+Relaxation RunContext::relaxation(RelaxationMethod method) const {
   Relaxation r;
-  if (method == "cundall") {
-    r.method = Relaxation::Method::Cundall;
-    r.local_damping = scene.cundall.damping;
-    return r;
-  }
-  if (method != "fire") return r;
-  r.method = Relaxation::Method::Fire;
+  r.method = method;
+  if (method == RelaxationMethod::Cundall) r.local_damping = scene.cundall.damping;
+  if (method != RelaxationMethod::Fire) return r;
   r.fire = scene.fire;
   r.cell.length = n_particles * scales.d_mean;
   r.cell.mass = scene.fire.cell_mass * scales.m_mean / n_particles;
@@ -237,7 +233,7 @@ Relaxation RunContext::relaxation(const std::string& method) const {
 }
 
 Equilibration RunContext::equilibrate(const std::string& stage, const std::array<double, 3>& sigma,
-                                     std::int64_t last, const std::string& method) {
+                                     std::int64_t last, RelaxationMethod method) {
   equilibrium.reset();
   // Cundall and FIRE stages run their method while the handover criterion (every tolerance times the handover
   // factor) holds and damped dynamics while it does not: the gas is compacted by damped dynamics, the static
@@ -247,7 +243,7 @@ Equilibration RunContext::equilibrate(const std::string& stage, const std::array
   // The choice is made before each block of check_interval steps from the engine's report and the stall watch
   // alone, so a run resumed from a checkpoint chooses as the uninterrupted one did (FIRE's own state and the
   // watch are in the checkpoint).
-  const bool fire = method == "fire";
+  const bool fire = method == RelaxationMethod::Fire;
   const double factor = fire ? scene.fire.handover : scene.cundall.handover;
   EquilibriumParams loose = scene.equilibrium;
   loose.force_tolerance *= factor;
@@ -261,11 +257,11 @@ Equilibration RunContext::equilibrate(const std::string& stage, const std::array
   const bool resumed_here = resuming() && engine->report().step == first_step;
   StallWatch& watch = position_.fire_watch;
   watch = resumed_here ? resume_->fire_watch : StallWatch{};
-  bool relaxing = fire ? engine->fire_state().active : method == "cundall" && resumed_here && relaxes();
+  bool relaxing = fire ? engine->fire_state().active : method == RelaxationMethod::Cundall && resumed_here && relaxes();
   engine->set_relaxation(relaxing ? relaxation(method) : Relaxation{});
   bool done = false;
   while (!done && engine->report().step < last) {
-    if (method != "damped") {
+    if (method != RelaxationMethod::Damped) {
       const bool relax = !watch.stalled() && relaxes();
       if (relax != relaxing) {
         engine->set_relaxation(relax ? relaxation(method) : Relaxation{});
@@ -274,8 +270,10 @@ Equilibration RunContext::equilibrate(const std::string& stage, const std::array
         if (options.progress) {
           if (watch.stalled())
             print_stall(stage);
+          else if (relax)
+            print_handover(stage, method);
           else
-            print_handover(stage, method, factor, relax ? nullptr : &handover.unmet());
+            print_handover_lost(stage, factor, handover.unmet());
         }
       }
     }
@@ -298,13 +296,12 @@ void RunContext::write_log_row(const StepReport& r) {
              r.max_overlap_ratio, static_cast<double>(r.rebuilds)});
 }
 
-void RunContext::print_handover(const std::string& stage, const std::string& method, double factor,
-                                const Unmet* lost) {
-  if (!lost) {
-    fmt::print(stderr, "[{}] step {:>9}  handover: {} from here\n", stage, engine->report().step, method);
-    return;
-  }
-  Unmet u = *lost;  // the criteria missed at the handover tolerances, restated in the stopping rule's units
+void RunContext::print_handover(const std::string& stage, RelaxationMethod method) {
+  fmt::print(stderr, "[{}] step {:>9}  handover: {} from here\n", stage, engine->report().step, method_word(method));
+}
+
+void RunContext::print_handover_lost(const std::string& stage, double factor, const Unmet& lost) {
+  Unmet u = lost;
   for (double* x : {&u.force, &u.torque, &u.stress, &u.kinetic}) *x = *x > 1.0 ? *x * factor : 0.0;
   fmt::print(stderr, "[{}] step {:>9}  handover criterion lost ({}): damped dynamics until it holds again\n", stage,
              engine->report().step, u.describe());
@@ -330,6 +327,13 @@ void RunContext::print_progress(const std::string& stage, const StepReport& r) {
   if (f.active)
     fmt::print(stderr, "[{}]   FIRE: dt/dt0 {:.3f}  alpha {:.3e}  resets {} in {} steps\n", stage, r.dt / f.base_dt,
                f.alpha, f.resets, f.steps);
+}
+
+void RunContext::go_back_to(const EngineCheckpoint& earlier, const CellControl& cell) {
+  steps_undone_ += engine->report().step - earlier.state.step;
+  config.material = material;
+  config.cell = cell;
+  engine = make_engine(earlier, config);
 }
 
 void RunContext::write_frame() {

@@ -86,15 +86,23 @@ class RunContext {
   // RunOptions::stop_after: a checkpoint, then RunStopped.
   void after_check(const std::string& stage, const StepReport& r, bool done);
   // Steps under stress control to `sigma` until the Agnolin-Roux criterion holds or step `last`, by `method`
-  // ("damped", "cundall" or "fire", a stage's `method` key); FIRE that stalls (fire.stall_steps) hands the
-  // rest to damped dynamics. The engine steps by damped dynamics afterwards.
+  // (a stage's `method` key); FIRE that stalls (fire.stall_steps) hands the rest to damped dynamics. The
+  // engine steps by damped dynamics afterwards.
   Equilibration equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last,
-                            const std::string& method);
+                            RelaxationMethod method);
   // The engine's relaxation for a stage's `method`: Cundall's alpha from [cundall]; FIRE's cell coordinates
   // scaled by N a and fire.cell_mass m_mean / N.
-  Relaxation relaxation(const std::string& method) const;
+  Relaxation relaxation(RelaxationMethod method) const;
   // The largest net force over a^2 P.
   double force_ratio(const StepReport& r) const;
+
+  // The run goes back to `earlier`, a checkpoint of its engine at an earlier step: the engine is rebuilt from it
+  // with config (its material set to the one in force, its cell control to `cell`). The steps run since it
+  // count in steps_undone().
+  void go_back_to(const EngineCheckpoint& earlier, const CellControl& cell);
+  // Steps this process ran and then went back over (go_back_to): with the engine's step count since
+  // first_step, the steps it ran.
+  std::int64_t steps_undone() const { return steps_undone_; }
 
   void write_frame();
   // DIR/checkpoint.h5, from which --resume continues the run.
@@ -110,8 +118,11 @@ class RunContext {
   RunContext(const Scene& scene, const RunOptions& options, Start start);
   void write_log_row(const StepReport& r);
   void print_progress(const std::string& stage, const StepReport& r);
-  // The switch to `method` (lost == nullptr) or back to damped dynamics, with the handover criteria missed.
-  void print_handover(const std::string& stage, const std::string& method, double factor, const Unmet* lost);
+  // The switch to `method` at the handover.
+  void print_handover(const std::string& stage, RelaxationMethod method);
+  // The switch back to damped dynamics, with the criteria missed at the handover tolerances (`lost`, the
+  // handover rule's record) restated in the stopping rule's units.
+  void print_handover_lost(const std::string& stage, double factor, const Unmet& lost);
   // The switch from stalled FIRE to damped dynamics, with the watch's last mark.
   void print_stall(const std::string& stage);
 
@@ -120,6 +131,7 @@ class RunContext {
   BlowUpGuard guard_;
   std::optional<OutputSchedule> schedule_;
   std::unique_ptr<CsvLog> log_;
+  std::int64_t steps_undone_ = 0;
 };
 
 }  // namespace gs::run

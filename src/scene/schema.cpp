@@ -224,6 +224,8 @@ KeyInfo info_of(const std::string& section, const Field<S>& f) {
           k.type = "boolean", k.default_value = v ? "true" : "false";
         } else if constexpr (std::is_same_v<T, std::string>) {
           k.type = "string", k.default_value = v.empty() ? "(none)" : "\"" + v + "\"";
+        } else if constexpr (std::is_same_v<T, RelaxationMethod>) {
+          k.type = "string", k.default_value = std::string("\"") + method_word(v) + "\"";
         } else if constexpr (std::is_same_v<T, std::optional<double>>) {
           k.type = "number", k.default_value = "unchanged";
         } else if constexpr (std::is_floating_point_v<T>) {

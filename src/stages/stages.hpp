@@ -29,7 +29,7 @@ struct StageRun {
 
 struct StageOutcome {
   bool goal_reached = false;  // equilibrium, collision target, or (triaxial) at least one level sustained
-  std::int64_t steps = 0;
+  std::int64_t steps = 0;     // steps the stage ran (a triaxial stage's include those of the level it failed)
 };
 
 // Isotropic stress control to `pressure` until the Agnolin-Roux criterion holds or max_steps run out.

@@ -97,6 +97,7 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
   double sustained = 0, failed = 0;
   for (const auto& row : tp.rows) sustained = row.at(1).get<double>();
   bool ok = true;
+  std::int64_t ran = -1;  // at a failed level: the steps the stage ran, taken before it goes back
   // The last equilibrated level, where the stage ends if a later one fails: the engine is rebuilt from its
   // checkpoint (a resumed stage reads it back from the level's file); its level is the last row's.
   std::optional<EngineCheckpoint> last_ok;
@@ -126,11 +127,8 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
                    ratio, flowed.empty() ? fmt::format("no equilibrium within {} steps", p_.max_steps)
                                          : "the sample flowed (" + flowed + ")",
                    sustained, last_ok ? " (the stage ends in that level's state)" : "");
-      if (last_ok) {
-        ctx.config.material = ctx.material;
-        ctx.config.cell = ctx.stress_control(sigma_of(tp.rows.back().at(0).get<int>()));
-        ctx.engine = make_engine(*last_ok, ctx.config);
-      }
+      ran = ctx.engine->report().step - s.first_step;
+      if (last_ok) ctx.go_back_to(*last_ok, ctx.stress_control(sigma_of(tp.rows.back().at(0).get<int>())));
       break;
     }
     last_ok = ctx.engine->checkpoint();
@@ -152,7 +150,7 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
   entry["levels"] = tp.rows.size();
   entry["columns"] = kTriaxialColumns;
   entry["rows"] = tp.rows;
-  return {ok || last_ok.has_value(), ctx.engine->report().step - s.first_step};
+  return {ok || last_ok.has_value(), ran >= 0 ? ran : ctx.engine->report().step - s.first_step};
 }
 
 const char* TriaxialStage::end_text(bool) { return "triaxial loading ended"; }

@@ -10,6 +10,7 @@
 
 #include "grainstate/kernels/contact_formulas.hpp"
 #include "grainstate/kernels/fire_params.hpp"
+#include "grainstate/kernels/relaxation_method.hpp"
 #include "grainstate/kernels/state.hpp"  // State, Snapshot, StepReport, EngineCheckpoint
 
 namespace gs {
@@ -38,8 +39,7 @@ struct CellControl {
 // follows every displacement, the back step of a reset included; fire.hpp). The work of the local damping
 // counts as dissipated energy.
 struct Relaxation {
-  enum class Method { Damped, Cundall, Fire };
-  Method method = Method::Damped;
+  RelaxationMethod method = RelaxationMethod::Damped;
   double local_damping = 0.0;  // Cundall: alpha in (0, 1)
   FireParams fire;
   FireCell cell;

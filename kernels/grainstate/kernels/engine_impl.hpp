@@ -85,7 +85,7 @@ class EngineImpl final : public Engine {
     contact_virial_ = ck.contact_virial;
     if (ck.fire.active) {
       fire_ = ck.fire;
-      relaxation_.method = Relaxation::Method::Fire;
+      relaxation_.method = RelaxationMethod::Fire;
       law_ = current_law();
       fire_beads_ = fire_sums_now();
     }
@@ -120,7 +120,7 @@ class EngineImpl final : public Engine {
   }
   const FireState& fire_state() const override { return fire_; }
   void set_relaxation(const Relaxation& r) override {
-    const bool fire = r.method == Relaxation::Method::Fire;
+    const bool fire = r.method == RelaxationMethod::Fire;
     if (fire) {
       relaxation_ = r;
       if (!fire_.active) {
@@ -146,7 +146,7 @@ class EngineImpl final : public Engine {
   // Cundall's local damping replaces the dashpots.
   Law current_law() const {
     MaterialParams m = config_.material;
-    if (fire_.active || relaxation_.method == Relaxation::Method::Cundall) m.damping_ratio = 0.0;
+    if (fire_.active || relaxation_.method == RelaxationMethod::Cundall) m.damping_ratio = 0.0;
     return make_law<Law>(m);
   }
 
@@ -474,7 +474,7 @@ class EngineImpl final : public Engine {
     KickStats stats;
     using Half = Kick<PRows, VRows, Scalars, kFrictional>;
     const VRows f = rows_of<3>(particles_.f), torque = rows_of<3>(particles_.torque);
-    const double local = relaxation_.method == Relaxation::Method::Cundall ? relaxation_.local_damping : 0.0;
+    const double local = relaxation_.method == RelaxationMethod::Cundall ? relaxation_.local_damping : 0.0;
     const Half half{rows_of<4>(particles_.v), f, particles_.mass, dt, rows_of<3>(particles_.omega), torque,
                     particles_.radius, local};
     gather_then("grainstate::integrate::gather_kick", half, stats, kick_partials_);

@@ -100,7 +100,7 @@ KOKKOS_INLINE_FUNCTION Vec3 locally_damped_half_kick(const Vec3& u, const Vec3& 
 
 // Second half kick (and, Frictional, the angular one); reduces the kinetic stress (times V), the kinetic energy
 // of particles in contact, the largest net force and (Frictional) the rotational energy and largest torque.
-// local_damping > 0 (Relaxation::Method::Cundall): forces and torques are locally damped, once per step, and
+// local_damping > 0 (RelaxationMethod::Cundall): forces and torques are locally damped, once per step, and
 // the work removed is reduced into kLocalDampingWork.
 template <class Padded, class Vectors, class Scalars, bool Frictional>
 struct Kick {
