@@ -70,7 +70,7 @@ Measurements measure(const Snapshot& s, int min_contacts) {
       const auto& f = s.force[i];
       fmax = std::max(fmax, std::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]));
     }
-    m.max_force_ratio = fmax / (m.mean_diameter * m.mean_diameter * m.pressure);
+    m.backbone_force_ratio = fmax / (m.mean_diameter * m.mean_diameter * m.pressure);
   }
   return m;
 }

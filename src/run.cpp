@@ -2,9 +2,9 @@
 
 #include <fmt/format.h>
 
-#include <filesystem>
 
 #include "run/context.hpp"
+#include "run/output_folder.hpp"
 #include "stages/stages.hpp"
 
 namespace gs {
@@ -32,15 +32,14 @@ void finish_stage(run::RunContext& ctx, const StageParams& stage, std::size_t k,
   const bool measured = std::visit([](const auto& p) { return decltype(run::stage_of(p))::measured; }, stage.params);
   if (!stage.save_state && !measured) return;
   const Snapshot snap = ctx.engine->snapshot();
-  const auto m = analysis::measure(snap, backbone_min_contacts(ctx.material.friction));
+  const auto m = ctx.measure(snap);
   const auto mj = measurements_json(m);
   for (const char* key : {"phi", "z_star", "z", "rattler_fraction", "pressure", "bulk_voigt", "bulk_reuss"})
     sj[key] = mj[key];
   if (ctx.writes() && stage.save_state) {
-    std::filesystem::create_directories(opt.out_dir + "/states");
-    const std::string path = opt.out_dir + "/states/" + stage.name + ".h5";
-    write_state(path, snap, {ctx.scene.source_text, sj.dump(), stage.name});
-    sj["state"] = "states/" + stage.name + ".h5";
+    const std::string file = run::saved_state_file(stage.name);
+    write_state(run::saved_state_path(opt.out_dir, file), snap, {ctx.scene.source_text, sj.dump(), stage.name});
+    sj["state"] = file;
   }
 }
 
@@ -120,7 +119,7 @@ nlohmann::json measurements_json(const analysis::Measurements& m) {
   j["stress"] = tensor_json(m.stress);
   j["mean_normal_force"] = m.mean_normal_force;
   j["max_overlap_ratio"] = m.max_overlap_ratio;
-  j["max_force_ratio"] = m.max_force_ratio;
+  j["backbone_force_ratio"] = m.backbone_force_ratio;
   j["mean_diameter"] = m.mean_diameter;
   j["bulk_voigt"] = m.bulk_voigt;
   j["bulk_reuss"] = m.bulk_reuss;
@@ -149,7 +148,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
   ctx.flush_log();
 
   result.final = ctx.engine->snapshot();
-  result.measurements = analysis::measure(result.final, backbone_min_contacts(ctx.material.friction));
+  result.measurements = ctx.measure(result.final);
   result.equilibrium = result.stages.back().equilibrium;
   result.steps = ctx.engine->report().step;
   result.wall_seconds = run::seconds_since(t_start);

@@ -28,7 +28,7 @@ TEST(ProcedureA, SmallSampleReachesRandomClosePacking) {
   EXPECT_GE(zs, 5.9);
   EXPECT_LE(zs, 6.3);
   EXPECT_NEAR(j["pressure"].get<double>(), 1e4, 1e4 * 2e-4);
-  EXPECT_LE(j["max_force_ratio"].get<double>(), 1e-4);
+  EXPECT_LE(j["backbone_force_ratio"].get<double>(), 1e-4);
   // physics.md: Reuss <= Voigt for the bulk modulus bounds
   EXPECT_LE(j["bulk_reuss"].get<double>(), j["bulk_voigt"].get<double>());
   for (const char* f : {"state.h5", "log.csv", "particles.pvd", "contacts.pvd", "particles_00000.vtu",
@@ -279,6 +279,27 @@ TEST(Triaxial, StoppedInALevelThatFailsAndResumedEndsInTheLastSustainedOne) {
   const auto refused = gs::testing::run_cli(args(lost, {"--resume", (lost / "checkpoint.h5").string()}));
   EXPECT_EQ(refused.code, 1) << refused.err;
   EXPECT_NE(refused.err.find("triaxial_level0.h5"), std::string::npos) << refused.err;
+
+  // a checkpoint whose triaxial rows are not this stage's (checksummed: written so, not damaged): bad input
+  const std::string ck = (part / "checkpoint.h5").string();
+  ASSERT_EQ(gs::testing::run_cli(args(part, {"--stop-after", std::to_string(stop), "--overwrite"})).code, 4);
+  gs::RunPosition pos;
+  gs::StateFileInfo info;
+  const auto engine = gs::read_checkpoint(ck, &pos, &info);
+  const gs::Snapshot view = gs::read_state(ck);
+  auto progress = nlohmann::json::parse(pos.progress);
+  ASSERT_EQ(progress.at("triaxial_rows").size(), 1u) << pos.progress;
+  for (const auto& [rows, what] : std::vector<std::pair<nlohmann::json, std::string>>{
+           {nlohmann::json::array({{"level 0"}}), "run_progress"},
+           {nlohmann::json::array({{0.0, 1.0}}), "triaxial row 0"},
+           {nlohmann::json::array({std::vector<double>(20, 1.0)}), "triaxial row 0"}}) {
+    progress["triaxial_rows"] = rows;
+    pos.progress = progress.dump();
+    gs::write_checkpoint(ck, engine, view, info, pos);
+    const auto bad = gs::testing::run_cli(args(part, {"--resume", ck}));
+    EXPECT_EQ(bad.code, 1) << rows << ": " << bad.err;
+    EXPECT_NE(bad.err.find(what), std::string::npos) << rows << ": " << bad.err;
+  }
   fs::remove_all(dir);
 }
 

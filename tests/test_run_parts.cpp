@@ -179,7 +179,7 @@ TEST(ResumePosition, RoundTripsThroughTheCheckpointsForm) {
   p.output.last_log = 12000;
   p.output.last_vtk = 10000;
   p.output.frames = {{"particles_00000.vtu", "particles_contacts_00000.vtp", 1.5e-3}};
-  p.triaxial = gs::run::TriaxialProgress{3, {1e-2, 1.1e-2, 0.9e-2}, nlohmann::json::array({{0.0, 1.0}, {1.0, 1.06}}), 12400};
+  p.triaxial = gs::run::TriaxialProgress{3, {1e-2, 1.1e-2, 0.9e-2}, {{0.0, 1.0}, {1.0, 1.06}}, 12400};
   p.fire_watch = {2.75, 12300, 12400};
   const gs::RunPosition rp = gs::run::to_run_position(p);
   EXPECT_EQ(rp.stage, 2);

@@ -190,10 +190,6 @@ void RunContext::retime(double omega_observed) {
   engine->set_time_step(stable_time_step(scene, scales, target, omega_observed));
 }
 
-double RunContext::force_ratio(const StepReport& r) const {
-  return r.max_force / (scales.d_mean * scales.d_mean * target);
-}
-
 void RunContext::after_check(const std::string& stage, const StepReport& r, bool done) {
   guard_.check(stage, r, target);
   retime(r.max_contact_frequency);
@@ -292,8 +288,8 @@ Equilibration RunContext::equilibrate(const std::string& stage, const std::array
 void RunContext::write_log_row(const StepReport& r) {
   log_->row({static_cast<double>(r.step), r.time, r.dt, solid_volume / r.volume(), r.pressure(), r.stress[0],
              r.stress[1], r.stress[2], r.stress[3], r.stress[4], r.stress[5], r.length[0], r.length[1], r.length[2],
-             r.kinetic_energy, r.elastic_energy, r.dissipated_energy, force_ratio(r), static_cast<double>(r.contacts),
-             r.max_overlap_ratio, static_cast<double>(r.rebuilds)});
+             r.kinetic_energy, r.elastic_energy, r.dissipated_energy, equilibrium.force_ratio(r, target),
+             static_cast<double>(r.contacts), r.max_overlap_ratio, static_cast<double>(r.rebuilds)});
 }
 
 void RunContext::print_handover(const std::string& stage, RelaxationMethod method) {
@@ -320,9 +316,9 @@ void RunContext::print_progress(const std::string& stage, const StepReport& r) {
   fmt::print(stderr,
              "[{}] step {:>9}  t {:.4e} s  phi {:.5f}  P/P0 {:.5f}  Fmax/(a2P) {:.2e}  z {:.3f}  KE/Eel {:.1e}  "
              "{:.0f} steps/s\n",
-             stage, r.step, r.time, solid_volume / r.volume(), r.pressure() / target, force_ratio(r),
-             2.0 * r.contacts / n_particles, r.elastic_energy > 0 ? r.loaded_kinetic_energy / r.elastic_energy : 0.0,
-             schedule_->progress_rate(r.step, Clock::now()));
+             stage, r.step, r.time, solid_volume / r.volume(), r.pressure() / target,
+             equilibrium.force_ratio(r, target), 2.0 * r.contacts / n_particles,
+             r.elastic_energy > 0 ? r.loaded_kinetic_energy / r.elastic_energy : 0.0, schedule_->progress_rate(r.step, Clock::now()));
   const FireState& f = engine->fire_state();
   if (f.active)
     fmt::print(stderr, "[{}]   FIRE: dt/dt0 {:.3f}  alpha {:.3e}  resets {} in {} steps\n", stage, r.dt / f.base_dt,
@@ -336,9 +332,13 @@ void RunContext::go_back_to(const EngineCheckpoint& earlier, const CellControl& 
   engine = make_engine(earlier, config);
 }
 
+analysis::Measurements RunContext::measure(const Snapshot& snap) const {
+  return analysis::measure(snap, min_contacts());
+}
+
 void RunContext::write_frame() {
   const Snapshot snap = engine->snapshot();
-  const auto m = analysis::measure(snap, backbone_min_contacts(material.friction));
+  const auto m = measure(snap);
   auto& frames = schedule_->frames();
   frames.push_back(write_vtk_frame(options.out_dir, "particles", static_cast<int>(frames.size()), snap, m));
   write_pvd(options.out_dir + "/particles.pvd", frames, false);

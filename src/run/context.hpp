@@ -93,8 +93,6 @@ class RunContext {
   // The engine's relaxation for a stage's `method`: Cundall's alpha from [cundall]; FIRE's cell coordinates
   // scaled by N a and fire.cell_mass m_mean / N.
   Relaxation relaxation(RelaxationMethod method) const;
-  // The largest net force over a^2 P.
-  double force_ratio(const StepReport& r) const;
 
   // The run goes back to `earlier`, a checkpoint of its engine at an earlier step: the engine is rebuilt from it
   // with config (its material set to the one in force, its cell control to `cell`). The steps run since it
@@ -103,6 +101,10 @@ class RunContext {
   // Steps this process ran and then went back over (go_back_to): with the engine's step count since
   // first_step, the steps it ran.
   std::int64_t steps_undone() const { return steps_undone_; }
+
+  // The rattler rule of the material in force (backbone_min_contacts), and the measurements of `snap` by it.
+  int min_contacts() const { return backbone_min_contacts(material.friction); }
+  analysis::Measurements measure(const Snapshot& snap) const;
 
   void write_frame();
   // DIR/checkpoint.h5, from which --resume continues the run.

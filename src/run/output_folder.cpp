@@ -60,6 +60,13 @@ std::vector<fs::path> run_outputs_in(const fs::path& dir) {
   return out;
 }
 
+std::string saved_state_file(const std::string& name) { return "states/" + name + ".h5"; }
+
+std::string saved_state_path(const std::string& dir, const std::string& relative) {
+  fs::create_directories(fs::path(dir) / "states");
+  return (fs::path(dir) / relative).string();
+}
+
 void clear_run_outputs(const fs::path& dir) {
   for (const auto& f : run_outputs_in(dir)) fs::remove(dir / f);
   std::error_code ec;

@@ -15,6 +15,11 @@ bool is_run_output(const std::filesystem::path& name);
 // The run outputs in `dir`, relative to it (empty when `dir` does not exist).
 std::vector<std::filesystem::path> run_outputs_in(const std::filesystem::path& dir);
 
+// The saved state NAME of a run (a stage's, a triaxial level's) relative to its output folder: states/NAME.h5.
+std::string saved_state_file(const std::string& name);
+// DIR/`relative` (a saved_state_file) with DIR/states created: where the run writes it.
+std::string saved_state_path(const std::string& dir, const std::string& relative);
+
 // Removes the run outputs of `dir`; states/ only where nothing else is left in it. Other files stay.
 void clear_run_outputs(const std::filesystem::path& dir);
 

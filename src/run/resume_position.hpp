@@ -25,7 +25,7 @@ struct OutputMarks {
 struct TriaxialProgress {
   int level = 0;
   std::array<double, 3> l0{};
-  nlohmann::json rows = nlohmann::json::array();
+  std::vector<std::vector<double>> rows;
   std::int64_t level_first_step = -1;  // step at which the current level began (-1: not begun)
 };
 

@@ -29,12 +29,12 @@ bool AgnolinRoux::met(const StepReport& r, const std::array<double, 3>& sigma, d
     stress_ok = stress_ok && std::fabs(r.stress[a] - sigma[a]) <= eq.stress_tolerance * target;
     deviation = std::max(deviation, std::fabs(r.stress[a] - sigma[a]) / target);
   }
-  const double force_ratio = r.max_force / (d_mean_ * d_mean_ * target);
+  const double force = force_ratio(r, target);
   const double torque_ratio = r.max_torque / (d_mean_ * d_mean_ * d_mean_ * target);
-  const bool force_ok = force_ratio <= eq.force_tolerance && torque_ratio <= eq.force_tolerance;
+  const bool force_ok = force <= eq.force_tolerance && torque_ratio <= eq.force_tolerance;
   // free-flying rattlers carry no force and do not count
   const bool kinetic_ok = r.contacts > 0 && r.loaded_kinetic_energy <= eq.kinetic_tolerance * r.elastic_energy;
-  unmet_ = {force_ratio / eq.force_tolerance, torque_ratio / eq.force_tolerance, deviation / eq.stress_tolerance,
+  unmet_ = {force / eq.force_tolerance, torque_ratio / eq.force_tolerance, deviation / eq.stress_tolerance,
             r.elastic_energy > 0 ? r.loaded_kinetic_energy / (eq.kinetic_tolerance * r.elastic_energy) : 0.0,
             r.contacts == 0};
   return stress_ok && force_ok && kinetic_ok;

@@ -29,6 +29,8 @@ class AgnolinRoux {
   // pressure scale P; records unmet().
   bool met(const StepReport& r, const std::array<double, 3>& sigma, double target);
   const Unmet& unmet() const { return unmet_; }
+  // The largest net force of `r` over a^2 P, P = `target` (log.csv's max_force_ratio).
+  double force_ratio(const StepReport& r, double target) const { return r.max_force / (d_mean_ * d_mean_ * target); }
   void reset() { unmet_ = Unmet{}; }
 
  private:

@@ -4,9 +4,9 @@ namespace gs::run {
 
 analysis::ElasticModuli state_moduli(const RunContext& ctx, const Snapshot& snap, const analysis::Measurements& m) {
   analysis::StiffnessOptions so;
-  so.material = ctx.scene.material;
+  so.material = ctx.material;
   so.tangential = ctx.material.friction > 0;
-  so.min_contacts = backbone_min_contacts(ctx.material.friction);
+  so.min_contacts = ctx.min_contacts();
   return analysis::elastic_moduli(snap, so, m);
 }
 
@@ -27,7 +27,7 @@ StageOutcome CompressStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
   if (!out.goal_reached) entry["unmet"] = ctx.equilibrium.unmet().describe();
   if (p_.moduli) {
     const Snapshot snap = ctx.engine->snapshot();
-    const auto em = state_moduli(ctx, snap, analysis::measure(snap, backbone_min_contacts(ctx.material.friction)));
+    const auto em = state_moduli(ctx, snap, ctx.measure(snap));
     entry["bulk_modulus"] = em.bulk_modulus;
     entry["shear_modulus"] = em.shear_modulus;
     entry["v_p"] = em.v_p;

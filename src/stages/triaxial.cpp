@@ -5,12 +5,14 @@
 // equilibrated level.
 #include <fmt/format.h>
 
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <optional>
 
 #include "grainstate/analysis/fabric.hpp"
 #include "grainstate/kernels/errors.hpp"
+#include "run/output_folder.hpp"
 #include "stages/stages.hpp"
 
 namespace gs::run {
@@ -33,7 +35,7 @@ Moduli moduli_of(const RunContext& ctx, const Snapshot& snap, const analysis::Me
 std::vector<double> level_row(const RunContext& ctx, const TriaxialParams& p, const TriaxialProgress& tp,
                               const std::string& stage, double ratio, std::int64_t level_first) {
   const Snapshot snap = ctx.engine->snapshot();
-  const auto m = analysis::measure(snap, backbone_min_contacts(ctx.material.friction));
+  const auto m = ctx.measure(snap);
   const auto fab = analysis::fabric(snap, m.backbone);
   const Moduli mod = p.moduli ? moduli_of(ctx, snap, m) : Moduli{};
   const auto& r = ctx.engine->report();
@@ -50,16 +52,27 @@ std::vector<double> level_row(const RunContext& ctx, const TriaxialParams& p, co
           static_cast<double>(r.step - level_first)};
 }
 
+// A resumed stage's rows, from its checkpoint: one per level before the current one, each a row of
+// kTriaxialColumns; otherwise the checkpoint is not this stage's (bad input naming it).
+void check_rows(const std::string& checkpoint, const TriaxialProgress& tp) {
+  for (std::size_t k = 0; k < tp.rows.size(); ++k) {
+    const auto& row = tp.rows[k];
+    if (row.size() != kTriaxialColumns.size() || row[0] != std::floor(row[0]) || row[0] < 0 || row[0] >= tp.level)
+      throw IoError(fmt::format("checkpoint '{}': triaxial row {} is not a level's row of {} columns before level {}",
+                                checkpoint, k, kTriaxialColumns.size(), tp.level));
+  }
+}
+
 // An equilibrated level's checkpoint, written for the stage to go back to (states/STAGE_levelN.h5, also a
 // state file), relative to the run's folder.
 std::string level_state_file(const std::string& stage, int level) {
-  return fmt::format("states/{}_level{}.h5", stage, level);
+  return saved_state_file(fmt::format("{}_level{}", stage, level));
 }
 
 // The last equilibrated level of a resumed stage: read from the folder of the checkpoint the run resumes from;
 // it must be the state the stage's current level began in.
 EngineCheckpoint resumed_level_state(const RunContext& ctx, const std::string& stage, const TriaxialProgress& tp) {
-  const int level = tp.rows.back().at(0).get<int>();
+  const int level = static_cast<int>(tp.rows.back()[0]);
   const std::string path =
       (std::filesystem::path(ctx.options.resume).parent_path() / level_state_file(stage, level)).string();
   if (!std::filesystem::exists(path))
@@ -81,13 +94,14 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
   const double P = p_.pressure;
   ctx.target = P;
   TriaxialProgress& tp = ctx.triaxial(s.resumed ? ctx.resume_position().triaxial.value_or(TriaxialProgress{})
-                                                : TriaxialProgress{0, ctx.engine->report().length, nlohmann::json::array()});
+                                                : TriaxialProgress{0, ctx.engine->report().length, {}});
+  if (s.resumed) check_rows(ctx.options.resume, tp);
   // triaxial.csv is written afresh from the levels the stage has recorded (a resumed stage's come from its
   // checkpoint), so that a level the interrupted run recorded after that checkpoint is not written twice.
   std::unique_ptr<CsvLog> csv;
   if (ctx.writes()) {
     csv = std::make_unique<CsvLog>(ctx.options.out_dir + "/triaxial.csv", kTriaxialColumns);
-    for (const auto& row : tp.rows) csv->row(row.get<std::vector<double>>());
+    for (const auto& row : tp.rows) csv->row(row);
     csv->flush();
   }
   const auto sigma_of = [&](int level) -> std::array<double, 3> {
@@ -95,7 +109,7 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     return {P * (1 - x / 2), P * (1 - x / 2), P * (1 + x)};
   };
   double sustained = 0, failed = 0;
-  for (const auto& row : tp.rows) sustained = row.at(1).get<double>();
+  for (const auto& row : tp.rows) sustained = row[1];
   bool ok = true;
   std::int64_t ran = -1;  // at a failed level: the steps the stage ran, taken before it goes back
   // The last equilibrated level, where the stage ends if a later one fails: the engine is rebuilt from its
@@ -128,14 +142,12 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
                                          : "the sample flowed (" + flowed + ")",
                    sustained, last_ok ? " (the stage ends in that level's state)" : "");
       ran = ctx.engine->report().step - s.first_step;
-      if (last_ok) ctx.go_back_to(*last_ok, ctx.stress_control(sigma_of(tp.rows.back().at(0).get<int>())));
+      if (last_ok) ctx.go_back_to(*last_ok, ctx.stress_control(sigma_of(static_cast<int>(tp.rows.back()[0]))));
       break;
     }
     last_ok = ctx.engine->checkpoint();
-    if (ctx.writes()) {  // as a checkpoint at this step would be: the level not yet recorded
-      std::filesystem::create_directories(ctx.options.out_dir + "/states");
-      ctx.write_checkpoint_to(ctx.options.out_dir + "/" + level_state_file(s.stage.name, tp.level));
-    }
+    if (ctx.writes())  // as a checkpoint at this step would be: the level not yet recorded
+      ctx.write_checkpoint_to(saved_state_path(ctx.options.out_dir, level_state_file(s.stage.name, tp.level)));
     const std::vector<double> row = level_row(ctx, p_, tp, s.stage.name, ratio, level_first);
     if (csv) {
       csv->row(row);

@@ -17,7 +17,7 @@ struct Measurements {
   double mean_normal_force = 0;   // over force-carrying contacts
   double max_overlap_ratio = 0;   // h / (2 min(Ri, Rj))
   double mean_diameter = 0;
-  double max_force_ratio = 0;     // max_i |F_i| / (a^2 P), over backbone particles
+  double backbone_force_ratio = 0;  // max_i |F_i| / (a^2 P) over backbone particles, P the measured pressure
   double bulk_voigt = 0;          // (a P / 2) <F/h> / <F>   (frictionless, prestress neglected; physics.md)
   double bulk_reuss = 0;          // (a P / 2) <F> / <F h>
   int sliding_contacts = 0;       // force-carrying contacts at the Coulomb limit
