@@ -114,12 +114,12 @@ VtkFrame write_vtk_frame(const std::string& dir, const std::string& stem, int in
   return frame;
 }
 
-void write_pvd(const std::string& path, const std::vector<VtkFrame>& frames, bool contacts) {
+void write_pvd(const std::string& path, const std::vector<VtkFrame>& frames, std::string VtkFrame::*file) {
   std::ostringstream os;
   os << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n  <Collection>\n";
   for (const auto& f : frames)
     os << fmt::format("    <DataSet timestep=\"{:.10g}\" part=\"0\" file=\"{}\"/>\n", f.time,
-                      contacts ? f.contacts : f.particles);
+                      f.*file);
   os << "  </Collection>\n</VTKFile>\n";
   write_text_file(path, os.str());
 }

@@ -77,7 +77,8 @@ struct VtkFrame {
 };
 VtkFrame write_vtk_frame(const std::string& dir, const std::string& stem, int index, const Snapshot& s,
                          const analysis::Measurements& m);
-void write_pvd(const std::string& path, const std::vector<VtkFrame>& frames, bool contacts);
+// A ParaView series of one of the frames' files, `file`: &VtkFrame::particles or &VtkFrame::contacts.
+void write_pvd(const std::string& path, const std::vector<VtkFrame>& frames, std::string VtkFrame::*file);
 
 // LAMMPS data file (atom_style sphere: id type diameter density x y z; Velocities with angular velocities).
 // A bead's LAMMPS id is its id + 1, so it keeps that id in every export of a run. Contact history is not part

@@ -341,8 +341,8 @@ void RunContext::write_frame() {
   const auto m = measure(snap);
   auto& frames = schedule_->frames();
   frames.push_back(write_vtk_frame(options.out_dir, "particles", static_cast<int>(frames.size()), snap, m));
-  write_pvd(options.out_dir + "/particles.pvd", frames, false);
-  write_pvd(options.out_dir + "/contacts.pvd", frames, true);
+  write_pvd(options.out_dir + "/particles.pvd", frames, &VtkFrame::particles);
+  write_pvd(options.out_dir + "/contacts.pvd", frames, &VtkFrame::contacts);
 }
 
 // A checkpoint: the engine, plus where the loop stands (stage, its first step, output bookkeeping).

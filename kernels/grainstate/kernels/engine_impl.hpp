@@ -156,8 +156,8 @@ class EngineImpl final : public Engine {
   const StepReport& advance(std::int64_t n) override {
     // the snapshot diagnostics of the pair loop (energies, extremes, counts) on the last step only
     for (std::int64_t k = 0; k < n; ++k) {
-      if (fire_.active) fire_step(k + 1 == n);
-      else step(k + 1 == n);
+      if (k + 1 < n) step_by_method<false>();
+      else step_by_method<true>();
       if (!report_.finite) break;
     }
     return report_;
@@ -247,9 +247,18 @@ class EngineImpl final : public Engine {
     return perm;
   }
 
+  // One step of the relaxation in force; Full: the force evaluation records the report's contact quantities
+  // (compute_forces).
+  template <bool Full>
+  void step_by_method() {
+    if (fire_.active) fire_step<Full>();
+    else step<Full>();
+  }
+
   // Cell dynamics (host scalars only), then the device half kick + drift + remap, the list rebuild when
   // due, the pair loop and the second half kick.
-  void step(bool full) {
+  template <bool Full>
+  void step() {
     const double dt = report_.dt;
     const CellMotion next = advance_cell(config_.cell, {to_array(cell_.L), to_array(cell_.rate)}, report_.stress,
                                          report_.affine_modulus, dt);
@@ -263,8 +272,7 @@ class EngineImpl final : public Engine {
       return;
     }
     if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
-    if (full) compute_forces<true>();
-    else compute_forces<false>();
+    compute_forces<Full>();
     kick(dt);
     report_.step += 1;
     report_.time += dt;
@@ -274,21 +282,22 @@ class EngineImpl final : public Engine {
   // beads move, the forces are evaluated and measured. Frictional engines take a reset in two moves, each
   // followed by a force evaluation: the back pass (half a step back), then the step from rest, so that the
   // tangential history sees every displacement the beads and the cell make.
-  void fire_step(bool full) {
+  template <bool Full>
+  void fire_step() {
     double dt = report_.dt;
     FireMove move = fire_decide(relaxation_.fire, fire_, fire_sums(), dt);
     report_.dt = dt;
     if constexpr (kFrictional) {
       if (move.back > 0) {
         const bool moved =
-            fire_move(fire_back_move(move.back), fire_cell_back(config_.cell, cell_motion(), move.back), move.back,
-                      false);
+            fire_move<false>(fire_back_move(move.back), fire_cell_back(config_.cell, cell_motion(), move.back),
+                             move.back);
         if (!moved || !report_.finite) return;
         move = fire_from_rest(fire_, fire_sums(), dt);
       }
     }
     const CellMotion next = fire_cell_move(config_.cell, cell_motion(), contact_virial_, relaxation_.cell, move);
-    if (!fire_move(move, next, move.dt, full)) return;
+    if (!fire_move<Full>(move, next, move.dt)) return;
     report_.step += 1;
     report_.time += dt;
   }
@@ -306,7 +315,8 @@ class EngineImpl final : public Engine {
   // The beads' part of `m` and the cell's move to `next`, then a force evaluation whose tangential increments
   // are the velocities times `step` (m.dt, or m.back for a back move: the move's displacements); false when a
   // position is not finite.
-  bool fire_move(const FireMove& m, const CellMotion& next, double step, bool full) {
+  template <bool Full>
+  bool fire_move(const FireMove& m, const CellMotion& next, double step) {
     const Vec3 Lnew = to_vec3(next.length);
     const Vec3 scale = {Lnew.x / cell_.L.x, Lnew.y / cell_.L.y, Lnew.z / cell_.L.z};
     cell_.L = Lnew;
@@ -317,8 +327,7 @@ class EngineImpl final : public Engine {
       return false;
     }
     if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
-    if (full) compute_forces<true>(step);
-    else compute_forces<false>(step);
+    compute_forces<Full>(step);
     fire_beads_ = fire_gather_measure();
     return true;
   }
@@ -326,8 +335,8 @@ class EngineImpl final : public Engine {
   double fire_drift(const Vec3& scale, const FireMove& m) {
     const FireDrift<PRows, VRows, Scalars, kFrictional> drift{
         rows_of<4>(particles_.x), rows_of<4>(particles_.v), rows_of<3>(particles_.f), particles_.mass,
-        rows_of<3>(neighbors_.reduced_at_build()), scale, cell_.L, m.back, m.keep, m.dt, m.mix_v, m.mix_f,
-        rows_of<3>(particles_.omega), rows_of<3>(particles_.torque), particles_.radius};
+        rows_of<3>(neighbors_.reduced_at_build()), scale, cell_.L, m, rows_of<3>(particles_.omega),
+        rows_of<3>(particles_.torque), particles_.radius};
     return drift_pass("grainstate::fire::drift", drift);
   }
 

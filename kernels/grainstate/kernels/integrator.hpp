@@ -4,6 +4,7 @@
 #include <type_traits>
 
 #include "grainstate/kernels/cell.hpp"
+#include "grainstate/kernels/fire.hpp"
 #include "grainstate/kernels/reducers.hpp"
 
 namespace gs {
@@ -77,6 +78,27 @@ KOKKOS_INLINE_FUNCTION void add_kinetic_stress(Stats& acc, double m, const Vec3&
   acc.sum[kKxy] += m * vi.x * vi.y;
 }
 
+// What every step reduces of bead i after its velocity update: the kinetic stress, the kinetic energy of a bead
+// in contact (exactly zero force: no contact at all), the largest net force and whether f and v are finite.
+template <class Stats>
+KOKKOS_INLINE_FUNCTION void add_bead_stats(Stats& acc, double m, const Vec3& fi, const Vec3& vi) {
+  add_kinetic_stress(acc, m, vi);
+  const double f2 = norm2(fi), v2 = norm2(vi);
+  if (f2 > 0.0) acc.sum[kLoadedKinetic] += 0.5 * m * v2;
+  if (f2 > acc.max[kForce2]) acc.max[kForce2] = f2;
+  if (!(kmath::isfinite(f2) && kmath::isfinite(v2))) acc.max[kNonFinite] = 1.0;
+}
+
+// The same of a frictional bead's spin (moment of inertia `inertia`, torque ti, angular velocity wi): the
+// rotational energy, the largest torque and whether both are finite.
+template <class Stats>
+KOKKOS_INLINE_FUNCTION void add_spin_stats(Stats& acc, double inertia, const Vec3& ti, const Vec3& wi) {
+  const double t2 = norm2(ti), w2 = norm2(wi);
+  acc.sum[kRotational] += 0.5 * inertia * w2;
+  if (t2 > acc.max[kTorque2]) acc.max[kTorque2] = t2;
+  if (!(kmath::isfinite(t2) && kmath::isfinite(w2))) acc.max[kNonFinite] = 1.0;
+}
+
 // Cundall's local non-viscous damping: the force -alpha |F_k| sgn(v_k) per component k, opposing the motion
 // with a fraction alpha of the unbalanced force whatever the frequency (zero where v_k = 0).
 KOKKOS_INLINE_FUNCTION Vec3 local_damping_force(const Vec3& f, const Vec3& v, double alpha) {
@@ -98,8 +120,7 @@ KOKKOS_INLINE_FUNCTION Vec3 locally_damped_half_kick(const Vec3& u, const Vec3& 
   return un;
 }
 
-// Second half kick (and, Frictional, the angular one); reduces the kinetic stress (times V), the kinetic energy
-// of particles in contact, the largest net force and (Frictional) the rotational energy and largest torque.
+// Second half kick (and, Frictional, the angular one); reduces add_bead_stats and (Frictional) add_spin_stats.
 // local_damping > 0 (RelaxationMethod::Cundall): forces and torques are locally damped, once per step, and
 // the work removed is reduced into kLocalDampingWork.
 template <class Padded, class Vectors, class Scalars, bool Frictional>
@@ -125,9 +146,7 @@ struct Kick {
       } else {
         w = spin_half_kick(omega, torque, mass, radius, i, dt, inertia);
       }
-      acc.sum[kRotational] += 0.5 * inertia * norm2(w);
-      const double t2 = norm2(load3(torque, i));
-      if (t2 > acc.max[kTorque2]) acc.max[kTorque2] = t2;
+      add_spin_stats(acc, inertia, load3(torque, i), w);
     }
     const double m = mass(i);
     const Vec3 fi = load3(f, i);
@@ -135,12 +154,7 @@ struct Kick {
                         ? locally_damped_half_kick(load3(v, i), fi, m, dt, local_damping, acc.sum[kLocalDampingWork])
                         : load3(v, i) + (0.5 * dt / m) * fi;
     store3(v, i, vi);
-    add_kinetic_stress(acc, m, vi);
-    const double f2 = norm2(fi);
-    // kinetic energy of particles that touch something (exactly zero force: no contact at all)
-    if (f2 > 0.0) acc.sum[kLoadedKinetic] += 0.5 * m * norm2(vi);
-    if (f2 > acc.max[kForce2]) acc.max[kForce2] = f2;
-    if (!(kmath::isfinite(f2) && kmath::isfinite(norm2(vi)))) acc.max[kNonFinite] = 1.0;
+    add_bead_stats(acc, m, fi, vi);
   }
 };
 
@@ -156,12 +170,13 @@ struct FireDrift {
   Scalars mass;
   typename Vectors::const_type s_build;
   Vec3 scale, L;
-  double back, keep, dt, mix_v, mix_f;  // FireMove
-  Vectors omega;                        // Frictional only
+  FireMove move;
+  Vectors omega;  // Frictional only
   typename Vectors::const_type torque;
   Scalars radius;
 
   KOKKOS_INLINE_FUNCTION void operator()(int i, double& max_d2) const {
+    const double back = move.back, keep = move.keep, dt = move.dt, mix_v = move.mix_v, mix_f = move.mix_f;
     if constexpr (Frictional) {
       const double r = radius(i);
       const Vec3 ti = load3(torque, i);
@@ -184,9 +199,8 @@ struct FireDrift {
   }
 };
 
-// After a FIRE step's force evaluation: the kick reductions of Kick (kinetic stress, loaded kinetic energy,
-// largest force, finiteness; Frictional: rotational energy, largest torque) without changing a velocity, and
-// the bead part of FireSums (fire.hpp), spins in the scaled coordinates of FireDrift.
+// After a FIRE step's force evaluation: the reductions of Kick (add_bead_stats, add_spin_stats) without
+// changing a velocity, and the bead part of FireSums (fire.hpp), spins in the scaled coordinates of FireDrift.
 enum FireSum { kFirePower = kKickSums, kFireForce2, kFireVelocity2, kFireVelocityForce, kFireAccel2, kFireSums };
 using FireStats = SumMax<kFireSums, kKickMaxes>;
 
@@ -202,11 +216,8 @@ struct FireMeasure {
     const double m = mass(i);
     const Vec3 fi = load3(f, i);
     const Vec3 vi = load3(v, i);
-    add_kinetic_stress(acc, m, vi);
+    add_bead_stats(acc, m, fi, vi);
     const double f2 = norm2(fi), v2 = norm2(vi), fv = dot(fi, vi);
-    if (f2 > 0.0) acc.sum[kLoadedKinetic] += 0.5 * m * v2;
-    if (f2 > acc.max[kForce2]) acc.max[kForce2] = f2;
-    if (!(kmath::isfinite(f2) && kmath::isfinite(v2))) acc.max[kNonFinite] = 1.0;
     acc.sum[kFirePower] += fv;
     acc.sum[kFireForce2] += f2;
     acc.sum[kFireVelocity2] += v2;
@@ -215,10 +226,8 @@ struct FireMeasure {
     if constexpr (Frictional) {
       const double inertia = sphere_inertia(mass, radius, i), r2 = radius(i) * radius(i);
       const Vec3 ti = load3(torque, i), wi = load3(omega, i);
+      add_spin_stats(acc, inertia, ti, wi);
       const double t2 = norm2(ti), w2 = norm2(wi), tw = dot(ti, wi);
-      acc.sum[kRotational] += 0.5 * inertia * w2;
-      if (t2 > acc.max[kTorque2]) acc.max[kTorque2] = t2;
-      if (!(kmath::isfinite(t2) && kmath::isfinite(w2))) acc.max[kNonFinite] = 1.0;
       acc.sum[kFirePower] += tw;
       acc.sum[kFireForce2] += t2 / r2;
       acc.sum[kFireVelocity2] += r2 * w2;
