@@ -228,6 +228,24 @@ TEST(Triaxial, FrictionlessSampleUnderDeviatoricLoad) {
   EXPECT_EQ(fs1["steps"].get<std::int64_t>(), fs1["rows"][0][19].get<std::int64_t>() + 20000)
       << "the stage's steps: the isotropic level's and the failed level's budget, which it went back over";
   const double ran = fs1["steps"].get<double>() + f.summary["stages"][0]["steps"].get<double>();
+  // the same level with a strain limit and an ample budget: it fails once eps3 passes the limit, long before
+  // its budget is spent (later at a larger limit: the sample flows on), and the stage goes back to the
+  // isotropic level as before
+  const auto limited_level_steps = [&](const std::string& limit) {
+    const auto l = gs::run_scene(gs::load_scene(toml, {from, "stages.0.max_steps=1", "stages.1.stress_step=0.4",
+                                                       "stages.1.max_steps=2000000", "stages.1.moduli=false",
+                                                       "stages.1.failure_strain=" + limit}),
+                                 opt);
+    const auto& ls1 = l.summary["stages"][1];
+    EXPECT_EQ(ls1["failure"], "axial strain beyond failure_strain") << limit << ": " << ls1.dump();
+    EXPECT_EQ(ls1["rows"], fs1["rows"]) << limit;
+    EXPECT_NEAR(l.measurements.stress[2][2] / l.measurements.stress[0][0], 1.0, 1e-3) << limit;
+    return ls1["steps"].get<std::int64_t>() - fs1["rows"][0][19].get<std::int64_t>();
+  };
+  const std::int64_t at1 = limited_level_steps("0.01"), at2 = limited_level_steps("0.02");
+  EXPECT_GT(at1, 0);
+  EXPECT_GT(at2, at1) << "the limit ends the level";
+  EXPECT_LT(at2, 2000000) << "the limit, not the budget, ends the level";
   EXPECT_NEAR(f.summary["particle_steps_per_second"].get<double>() * f.summary["wall_seconds"].get<double>() /
                   f.summary["particles"].get<double>(),
               ran, 1e-6 * ran)
@@ -300,6 +318,20 @@ TEST(Triaxial, StoppedInALevelThatFailsAndResumedEndsInTheLastSustainedOne) {
     EXPECT_EQ(bad.code, 1) << rows << ": " << bad.err;
     EXPECT_NE(bad.err.find(what), std::string::npos) << rows << ": " << bad.err;
   }
+
+  // a level that a strain limit ends, stopped inside it and resumed: the uninterrupted run
+  const std::vector<std::string> limit = {"--set", "stages.1.failure_strain=0.02"};
+  const auto strained = gs::testing::run_cli(args(dir / "strained", limit));
+  ASSERT_EQ(strained.code, 0) << strained.err;
+  const auto ss = nlohmann::json::parse(gs::testing::read_text(dir / "strained" / "summary.json"));
+  ASSERT_EQ(ss.at("stages").back().at("failure"), "axial strain beyond failure_strain");
+  std::vector<std::string> stop_early = limit;
+  stop_early.insert(stop_early.end(), {"--stop-after", std::to_string(ss.at("steps").get<std::int64_t>() + 1000)});
+  ASSERT_EQ(gs::testing::run_cli(args(dir / "strained_part", stop_early)).code, 4);
+  std::vector<std::string> resume = limit;
+  resume.insert(resume.end(), {"--resume", (dir / "strained_part" / "checkpoint.h5").string()});
+  ASSERT_EQ(gs::testing::run_cli(args(dir / "strained_part", resume)).code, 0);
+  gs::testing::expect_same_run(dir / "strained", dir / "strained_part");
   fs::remove_all(dir);
 }
 

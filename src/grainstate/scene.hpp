@@ -92,6 +92,8 @@ struct TriaxialParams {  // constant mean stress, sigma_3 raised level by level
   std::int64_t max_steps = 2000000;  // budget per level
   double stress_step = 0.02;       // sigma_3 rises by this fraction of P per level (sigma_1 = sigma_2 fall by half)
   double max_ratio = 3.0;          // last level at or below this sigma_3 / sigma_1
+  double failure_strain = 0.0;     // a level fails once the axial strain eps_3 since the stage began exceeds
+                                   // this (0: only max_steps ends a level)
   bool moduli = true;              // stiffness-matrix moduli (C11, C33) at every level
   RelaxationMethod method = RelaxationMethod::Damped;
 };

@@ -228,8 +228,14 @@ Relaxation RunContext::relaxation(RelaxationMethod method) const {
   return r;
 }
 
+bool Budget::exceeded_by(const StepReport& r) const {
+  bool out = r.step >= last;
+  for (int a = 0; a < 3; ++a) out = out || r.length[a] < min_length[a];
+  return out;
+}
+
 Equilibration RunContext::equilibrate(const std::string& stage, const std::array<double, 3>& sigma,
-                                     std::int64_t last, RelaxationMethod method) {
+                                     const Budget& budget, RelaxationMethod method) {
   equilibrium.reset();
   // Cundall and FIRE stages run their method while the handover criterion (every tolerance times the handover
   // factor) holds and damped dynamics while it does not: the gas is compacted by damped dynamics, the static
@@ -256,7 +262,7 @@ Equilibration RunContext::equilibrate(const std::string& stage, const std::array
   bool relaxing = fire ? engine->fire_state().active : method == RelaxationMethod::Cundall && resumed_here && relaxes();
   engine->set_relaxation(relaxing ? relaxation(method) : Relaxation{});
   bool done = false;
-  while (!done && engine->report().step < last) {
+  while (!done && !budget.exceeded_by(engine->report())) {
     if (method != RelaxationMethod::Damped) {
       const bool relax = !watch.stalled() && relaxes();
       if (relax != relaxing) {
@@ -273,14 +279,14 @@ Equilibration RunContext::equilibrate(const std::string& stage, const std::array
         }
       }
     }
-    const auto& r =
-        engine->advance(std::min<std::int64_t>(scene.equilibrium.check_interval, last - engine->report().step));
+    const auto& r = engine->advance(
+        std::min<std::int64_t>(scene.equilibrium.check_interval, budget.last - engine->report().step));
     done = equilibrium.met(r, sigma, target);
     if (fire && relaxing && !done) watch.check(equilibrium.unmet(), r.step, scene.fire.stall_steps);
     after_check(stage, r, done);
   }
   engine->set_relaxation(Relaxation{});
-  const Equilibration out{done, watch.stalled_at};
+  const Equilibration out{done, !done && engine->report().step < budget.last, watch.stalled_at};
   watch = StallWatch{};
   return out;
 }
@@ -318,7 +324,8 @@ void RunContext::print_progress(const std::string& stage, const StepReport& r) {
              "{:.0f} steps/s\n",
              stage, r.step, r.time, solid_volume / r.volume(), r.pressure() / target,
              equilibrium.force_ratio(r, target), 2.0 * r.contacts / n_particles,
-             r.elastic_energy > 0 ? r.loaded_kinetic_energy / r.elastic_energy : 0.0, schedule_->progress_rate(r.step, Clock::now()));
+             r.elastic_energy > 0 ? r.loaded_kinetic_energy / r.elastic_energy : 0.0,
+             schedule_->progress_rate(r.step, Clock::now()));
   const FireState& f = engine->fire_state();
   if (f.active)
     fmt::print(stderr, "[{}]   FIRE: dt/dt0 {:.3f}  alpha {:.3e}  resets {} in {} steps\n", stage, r.dt / f.base_dt,

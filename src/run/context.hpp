@@ -29,9 +29,18 @@ SampleScales scales_of(const ParticleData& p);
 // stable_time_step (run.hpp) from the scales.
 double stable_time_step(const Scene& scene, const SampleScales& sc, double pressure, double omega_observed);
 
+// When an equilibration gives up: at step `last`, or at the first check at which the cell is shorter than
+// `min_length` along an axis (0: no such limit), i.e. a sample strained past a limit.
+struct Budget {
+  std::int64_t last = 0;
+  std::array<double, 3> min_length{};
+  bool exceeded_by(const StepReport& r) const;  // whether `r` is at or past either limit
+};
+
 // How an equilibration ended.
 struct Equilibration {
   bool reached = false;               // the Agnolin-Roux criterion holds
+  bool strained_out = false;          // not reached, the cell shorter than the budget's min_length
   std::int64_t fire_stalled_at = -1;  // the check at which FIRE stalled (damped dynamics after it); -1: none
 };
 
@@ -85,10 +94,10 @@ class RunContext {
   // checkpoint when due. `done`: the stage reached its goal (its last log row). Not done and at or past
   // RunOptions::stop_after: a checkpoint, then RunStopped.
   void after_check(const std::string& stage, const StepReport& r, bool done);
-  // Steps under stress control to `sigma` until the Agnolin-Roux criterion holds or step `last`, by `method`
-  // (a stage's `method` key); FIRE that stalls (fire.stall_steps) hands the rest to damped dynamics. The
-  // engine steps by damped dynamics afterwards.
-  Equilibration equilibrate(const std::string& stage, const std::array<double, 3>& sigma, std::int64_t last,
+  // Steps under stress control to `sigma` until the Agnolin-Roux criterion holds or the budget is spent, by
+  // `method` (a stage's `method` key); FIRE that stalls (fire.stall_steps) hands the rest to damped dynamics.
+  // The engine steps by damped dynamics afterwards.
+  Equilibration equilibrate(const std::string& stage, const std::array<double, 3>& sigma, const Budget& budget,
                             RelaxationMethod method);
   // The engine's relaxation for a stage's `method`: Cundall's alpha from [cundall]; FIRE's cell coordinates
   // scaled by N a and fire.cell_mass m_mean / N.

@@ -177,6 +177,8 @@ const std::vector<Field<TriaxialParams>>& kind_fields(const TriaxialParams*) {
       {"max_steps", &S::max_steps, kMaxStepsRange, kMaxStepsDoc},
       {"stress_step", &S::stress_step, in(0, 0.5, "()"), "sigma_3 rises by this fraction of P per level"},
       {"max_ratio", &S::max_ratio, above(1), "no level beyond this sigma_3 / sigma_1"},
+      {"failure_strain", &S::failure_strain, in(0, 1, "[)", "0: none"),
+       "a level fails once the axial strain eps_3 since the stage began exceeds this"},
       {"moduli", &S::moduli, any(), "stiffness-matrix moduli at every level"},
       {"method", &S::method, any(kMethodWords), kMethodDoc},
   };

@@ -20,7 +20,7 @@ StageOutcome CompressStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
   if (!s.resumed) ctx.retime(ctx.engine->report().max_contact_frequency);
   const double P = ctx.target;
   StageOutcome out;
-  const Equilibration eq = ctx.equilibrate(s.stage.name, {P, P, P}, s.first_step + p_.max_steps, p_.method);
+  const Equilibration eq = ctx.equilibrate(s.stage.name, {P, P, P}, {s.first_step + p_.max_steps}, p_.method);
   out.goal_reached = eq.reached;
   if (eq.fire_stalled_at >= 0) entry["fire_stalled_at"] = eq.fire_stalled_at;
   out.steps = ctx.engine->report().step - s.first_step;

@@ -1,7 +1,8 @@
 // Triaxial compression at constant mean stress P: level n has sigma_3 = P (1 + n step), sigma_1 = sigma_2 =
-// P (1 - n step / 2), each equilibrated within max_steps; the stage ends at the first level that is not (the
-// engine goes back to the last level that was; so does a level where the sample flows until its cell is too
-// small for the interaction range) or beyond max_ratio. One row of DIR/triaxial.csv per
+// P (1 - n step / 2), each equilibrated within max_steps (and, with failure_strain, before the axial strain
+// since the stage began exceeds it); the stage ends at the first level that is not (the engine goes back to
+// the last level that was; so does a level where the sample flows until its cell is too small for the
+// interaction range) or beyond max_ratio. One row of DIR/triaxial.csv per
 // equilibrated level.
 #include <fmt/format.h>
 
@@ -124,23 +125,32 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     ctx.engine->set_cell_control(ctx.config.cell);
     if (tp.level_first_step < 0) tp.level_first_step = ctx.engine->report().step;  // a resumed level keeps its own
     const std::int64_t level_first = tp.level_first_step;
-    bool equilibrated = false;
-    std::string flowed;
+    Budget budget{level_first + p_.max_steps};
+    if (p_.failure_strain > 0) budget.min_length[2] = tp.l0[2] * (1 - p_.failure_strain);
+    Equilibration eq;
+    std::string failure, why;  // the summary's, the progress line's
     try {
-      equilibrated = ctx.equilibrate(s.stage.name, sigma, level_first + p_.max_steps, p_.method).reached;
+      eq = ctx.equilibrate(s.stage.name, sigma, budget, p_.method);
+      if (eq.strained_out) {
+        failure = "axial strain beyond failure_strain";
+        why = fmt::format("the sample strained past eps3 = {:g} (stages.{}.failure_strain)", p_.failure_strain,
+                          s.stage.entry);
+      } else {
+        failure = "no equilibrium within max_steps";
+        why = fmt::format("no equilibrium within {} steps", p_.max_steps);
+      }
     } catch (const SimulationError& e) {  // the sample flowed until its cell was too small: the level failed
       if (!last_ok) throw;
-      flowed = e.what();
+      failure = std::string("the sample flowed: ") + e.what();
+      why = std::string("the sample flowed (") + e.what() + ")";
     }
-    if (!equilibrated) {
+    if (!eq.reached) {
       failed = ratio;
       ok = false;
-      entry["failure"] = flowed.empty() ? "no equilibrium within max_steps" : "the sample flowed: " + flowed;
+      entry["failure"] = failure;
       if (ctx.options.progress)
         fmt::print(stderr, "[{}] sigma3/sigma1 = {:.4f}: {}; the largest sustained ratio is {:.4f}{}\n", s.stage.name,
-                   ratio, flowed.empty() ? fmt::format("no equilibrium within {} steps", p_.max_steps)
-                                         : "the sample flowed (" + flowed + ")",
-                   sustained, last_ok ? " (the stage ends in that level's state)" : "");
+                   ratio, why, sustained, last_ok ? " (the stage ends in that level's state)" : "");
       ran = ctx.engine->report().step - s.first_step;
       if (last_ok) ctx.go_back_to(*last_ok, ctx.stress_control(sigma_of(static_cast<int>(tp.rows.back()[0]))));
       break;
@@ -157,6 +167,9 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     tp.level_first_step = -1;
     sustained = ratio;
   }
+  // the stages after this one start from isotropic control at P, as after replay() (the live engine keeps the
+  // last level's until a stage sets its own)
+  ctx.hold_pressure(P);
   entry["largest_sustained_ratio"] = sustained;
   entry["failed_ratio"] = failed;
   entry["levels"] = tp.rows.size();
