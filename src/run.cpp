@@ -2,7 +2,6 @@
 
 #include <fmt/format.h>
 
-
 #include "run/context.hpp"
 #include "run/output_folder.hpp"
 #include "stages/stages.hpp"

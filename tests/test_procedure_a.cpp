@@ -310,7 +310,8 @@ TEST(Triaxial, StoppedInALevelThatFailsAndResumedEndsInTheLastSustainedOne) {
   for (const auto& [rows, what] : std::vector<std::pair<nlohmann::json, std::string>>{
            {nlohmann::json::array({{"level 0"}}), "run_progress"},
            {nlohmann::json::array({{0.0, 1.0}}), "triaxial row 0"},
-           {nlohmann::json::array({std::vector<double>(20, 1.0)}), "triaxial row 0"}}) {
+           {nlohmann::json::array({std::vector<double>(20, 1.0)}), "triaxial row 0"},
+           {nlohmann::json::array(), "0 triaxial rows at level 1"}}) {
     progress["triaxial_rows"] = rows;
     pos.progress = progress.dump();
     gs::write_checkpoint(ck, engine, view, info, pos);

@@ -228,10 +228,8 @@ Relaxation RunContext::relaxation(RelaxationMethod method) const {
   return r;
 }
 
-bool Budget::exceeded_by(const StepReport& r) const {
-  bool out = r.step >= last;
-  for (int a = 0; a < 3; ++a) out = out || r.length[a] < min_length[a];
-  return out;
+bool Budget::strained(const StepReport& r) const {
+  return r.length[0] < min_length[0] || r.length[1] < min_length[1] || r.length[2] < min_length[2];
 }
 
 Equilibration RunContext::equilibrate(const std::string& stage, const std::array<double, 3>& sigma,
@@ -259,7 +257,8 @@ Equilibration RunContext::equilibrate(const std::string& stage, const std::array
   const bool resumed_here = resuming() && engine->report().step == first_step;
   StallWatch& watch = position_.fire_watch;
   watch = resumed_here ? resume_->fire_watch : StallWatch{};
-  bool relaxing = fire ? engine->fire_state().active : method == RelaxationMethod::Cundall && resumed_here && relaxes();
+  bool relaxing =
+      fire ? engine->fire_state().active : method == RelaxationMethod::Cundall && resumed_here && relaxes();
   engine->set_relaxation(relaxing ? relaxation(method) : Relaxation{});
   bool done = false;
   while (!done && !budget.exceeded_by(engine->report())) {
@@ -281,12 +280,12 @@ Equilibration RunContext::equilibrate(const std::string& stage, const std::array
     }
     const auto& r = engine->advance(
         std::min<std::int64_t>(scene.equilibrium.check_interval, budget.last - engine->report().step));
-    done = equilibrium.met(r, sigma, target);
+    done = equilibrium.met(r, sigma, target) && !budget.strained(r);
     if (fire && relaxing && !done) watch.check(equilibrium.unmet(), r.step, scene.fire.stall_steps);
     after_check(stage, r, done);
   }
   engine->set_relaxation(Relaxation{});
-  const Equilibration out{done, !done && engine->report().step < budget.last, watch.stalled_at};
+  const Equilibration out{done, !done && budget.strained(engine->report()), watch.stalled_at};
   watch = StallWatch{};
   return out;
 }

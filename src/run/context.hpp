@@ -34,13 +34,14 @@ double stable_time_step(const Scene& scene, const SampleScales& sc, double press
 struct Budget {
   std::int64_t last = 0;
   std::array<double, 3> min_length{};
-  bool exceeded_by(const StepReport& r) const;  // whether `r` is at or past either limit
+  bool strained(const StepReport& r) const;  // whether the cell of `r` is shorter than min_length on an axis
+  bool exceeded_by(const StepReport& r) const { return r.step >= last || strained(r); }
 };
 
 // How an equilibration ended.
 struct Equilibration {
   bool reached = false;               // the Agnolin-Roux criterion holds
-  bool strained_out = false;          // not reached, the cell shorter than the budget's min_length
+  bool strained_out = false;          // ended by the budget's min_length
   std::int64_t fire_stalled_at = -1;  // the check at which FIRE stalled (damped dynamics after it); -1: none
 };
 
@@ -95,7 +96,7 @@ class RunContext {
   // RunOptions::stop_after: a checkpoint, then RunStopped.
   void after_check(const std::string& stage, const StepReport& r, bool done);
   // Steps under stress control to `sigma` until the Agnolin-Roux criterion holds or the budget is spent, by
-  // `method` (a stage's `method` key); FIRE that stalls (fire.stall_steps) hands the rest to damped dynamics.
+  // `method` (a stage's `method` key); a check past the budget's min_length is never one in equilibrium. FIRE that stalls (fire.stall_steps) hands the rest to damped dynamics.
   // The engine steps by damped dynamics afterwards.
   Equilibration equilibrate(const std::string& stage, const std::array<double, 3>& sigma, const Budget& budget,
                             RelaxationMethod method);

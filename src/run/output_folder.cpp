@@ -9,6 +9,8 @@ namespace gs::run {
 namespace fs = std::filesystem;
 
 namespace {
+const char* const kStates = "states";  // the folder of saved states
+
 std::string without_tmp(const std::string& file) {
   const std::string tmp = ".tmp";
   const bool has = file.size() > tmp.size() && file.compare(file.size() - tmp.size(), tmp.size(), tmp) == 0;
@@ -40,8 +42,8 @@ bool is_saved_state(const std::string& name) {
 
 bool is_run_output(const fs::path& name) {
   const auto parts = std::vector<fs::path>(name.begin(), name.end());
-  if (parts.size() == 1) return parts[0] == "states" || is_output_file(parts[0].string());
-  return parts.size() == 2 && parts[0] == "states" && is_saved_state(parts[1].string());
+  if (parts.size() == 1) return parts[0] == kStates || is_output_file(parts[0].string());
+  return parts.size() == 2 && parts[0] == kStates && is_saved_state(parts[1].string());
 }
 
 std::vector<fs::path> run_outputs_in(const fs::path& dir) {
@@ -50,7 +52,7 @@ std::vector<fs::path> run_outputs_in(const fs::path& dir) {
   if (!fs::is_directory(dir, ec)) return out;
   for (const auto& e : fs::directory_iterator(dir)) {
     const fs::path name = e.path().filename();
-    if (name == "states" && e.is_directory() && !e.is_symlink()) {  // never into a linked folder
+    if (name == kStates && e.is_directory() && !e.is_symlink()) {  // never into a linked folder
       for (const auto& s : fs::directory_iterator(e.path()))
         if (is_run_output(name / s.path().filename()) && !s.is_directory()) out.push_back(name / s.path().filename());
     } else if (is_run_output(name) && !e.is_directory()) {
@@ -60,17 +62,18 @@ std::vector<fs::path> run_outputs_in(const fs::path& dir) {
   return out;
 }
 
-std::string saved_state_file(const std::string& name) { return "states/" + name + ".h5"; }
+std::string saved_state_file(const std::string& name) { return (fs::path(kStates) / (name + ".h5")).string(); }
 
 std::string saved_state_path(const std::string& dir, const std::string& relative) {
-  fs::create_directories(fs::path(dir) / "states");
-  return (fs::path(dir) / relative).string();
+  const fs::path path = fs::path(dir) / relative;
+  fs::create_directories(path.parent_path());
+  return path.string();
 }
 
 void clear_run_outputs(const fs::path& dir) {
   for (const auto& f : run_outputs_in(dir)) fs::remove(dir / f);
   std::error_code ec;
-  if (fs::is_directory(dir / "states", ec) && fs::is_empty(dir / "states", ec)) fs::remove(dir / "states");
+  if (fs::is_directory(dir / kStates, ec) && fs::is_empty(dir / kStates, ec)) fs::remove(dir / kStates);
 }
 
 }  // namespace gs::run

@@ -17,7 +17,7 @@ std::vector<std::filesystem::path> run_outputs_in(const std::filesystem::path& d
 
 // The saved state NAME of a run (a stage's, a triaxial level's) relative to its output folder: states/NAME.h5.
 std::string saved_state_file(const std::string& name);
-// DIR/`relative` (a saved_state_file) with DIR/states created: where the run writes it.
+// DIR/`relative` (a saved_state_file) with its folder created: where the run writes it.
 std::string saved_state_path(const std::string& dir, const std::string& relative);
 
 // Removes the run outputs of `dir`; states/ only where nothing else is left in it. Other files stay.

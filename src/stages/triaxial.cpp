@@ -53,15 +53,24 @@ std::vector<double> level_row(const RunContext& ctx, const TriaxialParams& p, co
           static_cast<double>(r.step - level_first)};
 }
 
-// A resumed stage's rows, from its checkpoint: one per level before the current one, each a row of
-// kTriaxialColumns; otherwise the checkpoint is not this stage's (bad input naming it).
-void check_rows(const std::string& checkpoint, const TriaxialProgress& tp) {
-  for (std::size_t k = 0; k < tp.rows.size(); ++k) {
-    const auto& row = tp.rows[k];
-    if (row.size() != kTriaxialColumns.size() || row[0] != std::floor(row[0]) || row[0] < 0 || row[0] >= tp.level)
-      throw IoError(fmt::format("checkpoint '{}': triaxial row {} is not a level's row of {} columns before level {}",
-                                checkpoint, k, kTriaxialColumns.size(), tp.level));
-  }
+// A resumed stage's progress, from its checkpoint: the cell it began with (positive lengths) and one row of
+// kTriaxialColumns per level before the current one, in order; otherwise the checkpoint is not this stage's
+// (bad input naming it).
+TriaxialProgress resumed_progress(const std::string& checkpoint, const std::optional<TriaxialProgress>& saved) {
+  const auto refuse = [&](const std::string& what) {
+    return IoError(fmt::format("checkpoint '{}' resumes a triaxial stage, but {}", checkpoint, what));
+  };
+  if (!saved) throw refuse("records no triaxial progress");
+  const TriaxialProgress& tp = *saved;
+  for (double L : tp.l0)
+    if (!(L > 0) || !std::isfinite(L)) throw refuse(fmt::format("its triaxial start cell has a length {:g}", L));
+  if (tp.level < 0 || tp.rows.size() != static_cast<std::size_t>(tp.level))
+    throw refuse(fmt::format("it records {} triaxial rows at level {}", tp.rows.size(), tp.level));
+  for (std::size_t k = 0; k < tp.rows.size(); ++k)
+    if (tp.rows[k].size() != kTriaxialColumns.size() || tp.rows[k][0] != static_cast<double>(k))
+      throw refuse(fmt::format("its triaxial row {} is not level {}'s row of {} columns", k, k,
+                               kTriaxialColumns.size()));
+  return tp;
 }
 
 // An equilibrated level's checkpoint, written for the stage to go back to (states/STAGE_levelN.h5, also a
@@ -94,9 +103,9 @@ void TriaxialStage::replay(RunContext& ctx) const { ctx.hold_pressure(p_.pressur
 StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::json& entry) const {
   const double P = p_.pressure;
   ctx.target = P;
-  TriaxialProgress& tp = ctx.triaxial(s.resumed ? ctx.resume_position().triaxial.value_or(TriaxialProgress{})
-                                                : TriaxialProgress{0, ctx.engine->report().length, {}});
-  if (s.resumed) check_rows(ctx.options.resume, tp);
+  TriaxialProgress& tp =
+      ctx.triaxial(s.resumed ? resumed_progress(ctx.options.resume, ctx.resume_position().triaxial)
+                             : TriaxialProgress{0, ctx.engine->report().length, {}});
   // triaxial.csv is written afresh from the levels the stage has recorded (a resumed stage's come from its
   // checkpoint), so that a level the interrupted run recorded after that checkpoint is not written twice.
   std::unique_ptr<CsvLog> csv;

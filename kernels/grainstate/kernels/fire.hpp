@@ -27,17 +27,6 @@ struct FireSums {
   }
 };
 
-// One FIRE step as every degree of freedom applies it:
-//   x <- x - back v;  v <- keep v + dt F / m;  v <- mix_v v + mix_f F;  x <- x + dt v.
-struct FireMove {
-  bool reset = false;
-  double back = 0;   // 0.5 dt at a reset, else 0
-  double keep = 1;   // 0 at a reset, else 1; -1 in a back move (fire_back_move)
-  double dt = 0;
-  double mix_v = 1;  // 1 - alpha
-  double mix_f = 0;  // alpha |v'| / |F| (0 when F = 0)
-};
-
 // The mixing of a move whose keep and dt are set: |v'| from the sums, mix_v = 1 - alpha, mix_f = alpha |v'| / |F|.
 inline void fire_mix(const FireState& s, const FireSums& sums, FireMove& m) {
   const double v2 = m.keep * (sums.velocity2 + 2.0 * m.dt * sums.velocity_force) + m.dt * m.dt * sums.accel2;

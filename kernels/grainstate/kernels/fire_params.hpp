@@ -1,5 +1,6 @@
 #pragma once
-// The parameters of FIRE relaxation, shared by the scene (the [fire] section) and the engine.
+// The parameters of FIRE relaxation, shared by the scene (the [fire] section) and the engine, and the move a
+// FIRE step makes (fire.hpp decides it, the kernels apply it).
 
 namespace gs {
 
@@ -26,6 +27,17 @@ struct FireParams {
 struct FireCell {
   double length = 1.0;  // m
   double mass = 1.0;    // kg
+};
+
+// One FIRE step as every degree of freedom applies it:
+//   x <- x - back v;  v <- keep v + dt F / m;  v <- mix_v v + mix_f F;  x <- x + dt v.
+struct FireMove {
+  bool reset = false;
+  double back = 0;   // 0.5 dt at a reset, else 0
+  double keep = 1;   // 0 at a reset, else 1; -1 in a back move (fire_back_move)
+  double dt = 0;
+  double mix_v = 1;  // 1 - alpha
+  double mix_f = 0;  // alpha |v'| / |F| (0 when F = 0)
 };
 
 }  // namespace gs

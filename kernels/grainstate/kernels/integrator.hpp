@@ -4,7 +4,7 @@
 #include <type_traits>
 
 #include "grainstate/kernels/cell.hpp"
-#include "grainstate/kernels/fire.hpp"
+#include "grainstate/kernels/fire_params.hpp"
 #include "grainstate/kernels/reducers.hpp"
 
 namespace gs {
@@ -80,20 +80,19 @@ KOKKOS_INLINE_FUNCTION void add_kinetic_stress(Stats& acc, double m, const Vec3&
 
 // What every step reduces of bead i after its velocity update: the kinetic stress, the kinetic energy of a bead
 // in contact (exactly zero force: no contact at all), the largest net force and whether f and v are finite.
+// f2 = |f|^2, v2 = |v|^2.
 template <class Stats>
-KOKKOS_INLINE_FUNCTION void add_bead_stats(Stats& acc, double m, const Vec3& fi, const Vec3& vi) {
+KOKKOS_INLINE_FUNCTION void add_bead_stats(Stats& acc, double m, const Vec3& vi, double f2, double v2) {
   add_kinetic_stress(acc, m, vi);
-  const double f2 = norm2(fi), v2 = norm2(vi);
   if (f2 > 0.0) acc.sum[kLoadedKinetic] += 0.5 * m * v2;
   if (f2 > acc.max[kForce2]) acc.max[kForce2] = f2;
   if (!(kmath::isfinite(f2) && kmath::isfinite(v2))) acc.max[kNonFinite] = 1.0;
 }
 
-// The same of a frictional bead's spin (moment of inertia `inertia`, torque ti, angular velocity wi): the
-// rotational energy, the largest torque and whether both are finite.
+// The same of a frictional bead's spin, of moment of inertia `inertia`: the rotational energy, the largest
+// torque and whether torque and spin are finite; t2 = |torque|^2, w2 = |omega|^2.
 template <class Stats>
-KOKKOS_INLINE_FUNCTION void add_spin_stats(Stats& acc, double inertia, const Vec3& ti, const Vec3& wi) {
-  const double t2 = norm2(ti), w2 = norm2(wi);
+KOKKOS_INLINE_FUNCTION void add_spin_stats(Stats& acc, double inertia, double t2, double w2) {
   acc.sum[kRotational] += 0.5 * inertia * w2;
   if (t2 > acc.max[kTorque2]) acc.max[kTorque2] = t2;
   if (!(kmath::isfinite(t2) && kmath::isfinite(w2))) acc.max[kNonFinite] = 1.0;
@@ -146,7 +145,7 @@ struct Kick {
       } else {
         w = spin_half_kick(omega, torque, mass, radius, i, dt, inertia);
       }
-      add_spin_stats(acc, inertia, load3(torque, i), w);
+      add_spin_stats(acc, inertia, norm2(load3(torque, i)), norm2(w));
     }
     const double m = mass(i);
     const Vec3 fi = load3(f, i);
@@ -154,7 +153,7 @@ struct Kick {
                         ? locally_damped_half_kick(load3(v, i), fi, m, dt, local_damping, acc.sum[kLocalDampingWork])
                         : load3(v, i) + (0.5 * dt / m) * fi;
     store3(v, i, vi);
-    add_bead_stats(acc, m, fi, vi);
+    add_bead_stats(acc, m, vi, norm2(fi), norm2(vi));
   }
 };
 
@@ -216,8 +215,8 @@ struct FireMeasure {
     const double m = mass(i);
     const Vec3 fi = load3(f, i);
     const Vec3 vi = load3(v, i);
-    add_bead_stats(acc, m, fi, vi);
     const double f2 = norm2(fi), v2 = norm2(vi), fv = dot(fi, vi);
+    add_bead_stats(acc, m, vi, f2, v2);
     acc.sum[kFirePower] += fv;
     acc.sum[kFireForce2] += f2;
     acc.sum[kFireVelocity2] += v2;
@@ -226,8 +225,8 @@ struct FireMeasure {
     if constexpr (Frictional) {
       const double inertia = sphere_inertia(mass, radius, i), r2 = radius(i) * radius(i);
       const Vec3 ti = load3(torque, i), wi = load3(omega, i);
-      add_spin_stats(acc, inertia, ti, wi);
       const double t2 = norm2(ti), w2 = norm2(wi), tw = dot(ti, wi);
+      add_spin_stats(acc, inertia, t2, w2);
       acc.sum[kFirePower] += tw;
       acc.sum[kFireForce2] += t2 / r2;
       acc.sum[kFireVelocity2] += r2 * w2;
