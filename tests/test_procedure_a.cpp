@@ -218,7 +218,8 @@ TEST(Triaxial, FrictionlessSampleUnderDeviatoricLoad) {
   // a level no frictionless packing sustains (sigma3/sigma1 = 1.4 / 0.8 = 1.75), with a budget ample for the
   // isotropic one: the loading stops at the second level whatever the packing's details
   auto starved = gs::load_scene(toml, {from, "stages.0.max_steps=1", "stages.1.stress_step=0.4",
-                                       "stages.1.max_steps=20000", "stages.1.moduli=false"});
+                                       "stages.1.max_steps=20000", "stages.1.moduli=false",
+                                       "stages.1.failure_strain=0"});
   const auto f = gs::run_scene(starved, opt);
   const auto& fs1 = f.summary["stages"][1];
   EXPECT_EQ(fs1["rows"].size(), 1u) << fs1.dump();
@@ -263,12 +264,12 @@ TEST(Triaxial, StoppedInALevelThatFailsAndResumedEndsInTheLastSustainedOne) {
   const auto args = [](const fs::path& out, const std::vector<std::string>& extra) {
     std::vector<std::string> a = {"run", std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/triaxial_A.toml", "--out",
                                   out.string(), "--backend", "serial", "--quiet"};
-    a.insert(a.end(), extra.begin(), extra.end());
     const std::vector<std::string> sets = {"sample.from=\"" + gs::testing::small_a_state_path() + "\"",
                                            "stages.0.max_steps=1", "stages.1.stress_step=0.4",
                                            "stages.1.max_steps=20000", "stages.1.moduli=false",
-                                           "output.checkpoint_interval=0"};
+                                           "stages.1.failure_strain=0", "output.checkpoint_interval=0"};
     for (const std::string& s : sets) a.insert(a.end(), {"--set", s});
+    a.insert(a.end(), extra.begin(), extra.end());  // after the sets: a later --set of a key wins
     return a;
   };
   const auto whole = gs::testing::run_cli(args(dir / "whole", {}));
@@ -350,7 +351,8 @@ TEST(Triaxial, ALevelThatSqueezesTheCellEndsTheLoading) {
   const auto t = gs::run_scene(
       gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/triaxial_A.toml",
                      {"sample.from=\"" + (out / "a.h5").string() + "\"", "stages.0.max_steps=1",
-                      "stages.0.method=\"damped\"", "stages.1.stress_step=0.1", "stages.1.moduli=false"}),
+                      "stages.0.method=\"damped\"", "stages.1.stress_step=0.1", "stages.1.moduli=false",
+                      "stages.1.failure_strain=0"}),
       opt);
   const auto& st = t.summary["stages"][1];
   ASSERT_TRUE(st.contains("failure")) << st.dump();
