@@ -96,8 +96,9 @@ class RunContext {
   // RunOptions::stop_after: a checkpoint, then RunStopped.
   void after_check(const std::string& stage, const StepReport& r, bool done);
   // Steps under stress control to `sigma` until the Agnolin-Roux criterion holds or the budget is spent, by
-  // `method` (a stage's `method` key); a check past the budget's min_length is never one in equilibrium. FIRE that stalls (fire.stall_steps) hands the rest to damped dynamics.
-  // The engine steps by damped dynamics afterwards.
+  // `method` (a stage's `method` key); a check past the budget's min_length is never one in equilibrium. FIRE
+  // that stalls (fire.stall_steps) hands the rest to damped dynamics. The engine steps by damped dynamics
+  // afterwards.
   Equilibration equilibrate(const std::string& stage, const std::array<double, 3>& sigma, const Budget& budget,
                             RelaxationMethod method);
   // The engine's relaxation for a stage's `method`: Cundall's alpha from [cundall]; FIRE's cell coordinates
