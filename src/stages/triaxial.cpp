@@ -96,6 +96,34 @@ EngineCheckpoint resumed_level_state(const RunContext& ctx, const std::string& s
   return ck;
 }
 
+// How a level's equilibration ended: reached, or why not, as the summary says it (`failure`) and the
+// progress line (`why`).
+struct LevelOutcome {
+  bool reached = false;
+  std::string failure, why;
+};
+
+// The current level of `tp` under stress control to `sigma`, within max_steps from its first step and, with
+// failure_strain, while eps3 since the stage began is within it. A sample that flows until its cell is too
+// small fails the level when the stage can go back to an earlier one (`can_go_back`); otherwise the run stops.
+LevelOutcome equilibrate_level(RunContext& ctx, const StageRun& s, const TriaxialParams& p,
+                               const TriaxialProgress& tp, const std::array<double, 3>& sigma, bool can_go_back) {
+  Budget budget{tp.level_first_step + p.max_steps};
+  if (p.failure_strain > 0) budget.min_length[2] = tp.l0[2] * (1 - p.failure_strain);
+  try {
+    const Equilibration eq = ctx.equilibrate(s.stage.name, sigma, budget, p.method);
+    if (eq.reached) return {true, "", ""};
+    if (eq.strained_out)
+      return {false, "axial strain beyond failure_strain",
+              fmt::format("the sample strained past eps3 = {:g} (stages.{}.failure_strain)", p.failure_strain,
+                          s.stage.entry)};
+    return {false, "no equilibrium within max_steps", fmt::format("no equilibrium within {} steps", p.max_steps)};
+  } catch (const SimulationError& e) {
+    if (!can_go_back) throw;
+    return {false, std::string("the sample flowed: ") + e.what(), std::string("the sample flowed (") + e.what() + ")"};
+  }
+}
+
 }  // namespace
 
 void TriaxialStage::replay(RunContext& ctx) const { ctx.hold_pressure(p_.pressure); }
@@ -134,32 +162,14 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     ctx.engine->set_cell_control(ctx.config.cell);
     if (tp.level_first_step < 0) tp.level_first_step = ctx.engine->report().step;  // a resumed level keeps its own
     const std::int64_t level_first = tp.level_first_step;
-    Budget budget{level_first + p_.max_steps};
-    if (p_.failure_strain > 0) budget.min_length[2] = tp.l0[2] * (1 - p_.failure_strain);
-    Equilibration eq;
-    std::string failure, why;  // the summary's, the progress line's
-    try {
-      eq = ctx.equilibrate(s.stage.name, sigma, budget, p_.method);
-      if (eq.strained_out) {
-        failure = "axial strain beyond failure_strain";
-        why = fmt::format("the sample strained past eps3 = {:g} (stages.{}.failure_strain)", p_.failure_strain,
-                          s.stage.entry);
-      } else {
-        failure = "no equilibrium within max_steps";
-        why = fmt::format("no equilibrium within {} steps", p_.max_steps);
-      }
-    } catch (const SimulationError& e) {  // the sample flowed until its cell was too small: the level failed
-      if (!last_ok) throw;
-      failure = std::string("the sample flowed: ") + e.what();
-      why = std::string("the sample flowed (") + e.what() + ")";
-    }
-    if (!eq.reached) {
+    const LevelOutcome outcome = equilibrate_level(ctx, s, p_, tp, sigma, last_ok.has_value());
+    if (!outcome.reached) {
       failed = ratio;
       ok = false;
-      entry["failure"] = failure;
+      entry["failure"] = outcome.failure;
       if (ctx.options.progress)
         fmt::print(stderr, "[{}] sigma3/sigma1 = {:.4f}: {}; the largest sustained ratio is {:.4f}{}\n", s.stage.name,
-                   ratio, why, sustained, last_ok ? " (the stage ends in that level's state)" : "");
+                   ratio, outcome.why, sustained, last_ok ? " (the stage ends in that level's state)" : "");
       ran = ctx.engine->report().step - s.first_step;
       if (last_ok) ctx.go_back_to(*last_ok, ctx.stress_control(sigma_of(static_cast<int>(tp.rows.back()[0]))));
       break;
