@@ -79,10 +79,10 @@ std::string level_state_file(const std::string& stage, int level) {
   return saved_state_file(fmt::format("{}_level{}", stage, level));
 }
 
-// The last equilibrated level of a resumed stage: read from the folder of the checkpoint the run resumes from;
-// it must be the state the stage's current level began in.
+// The last equilibrated level of a resumed stage (the one before its current level): read from the folder of
+// the checkpoint the run resumes from; it must be the state the stage's current level began in.
 EngineCheckpoint resumed_level_state(const RunContext& ctx, const std::string& stage, const TriaxialProgress& tp) {
-  const int level = static_cast<int>(tp.rows.back()[0]);
+  const int level = tp.level - 1;
   const std::string path =
       (std::filesystem::path(ctx.options.resume).parent_path() / level_state_file(stage, level)).string();
   if (!std::filesystem::exists(path))
@@ -146,12 +146,12 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     const double x = p_.stress_step * level;
     return {P * (1 - x / 2), P * (1 - x / 2), P * (1 + x)};
   };
-  double sustained = 0, failed = 0;
-  for (const auto& row : tp.rows) sustained = row[1];
-  bool ok = true;
+  // the largest sustained ratio: the last row's (rows: one per level before the current one, in order)
+  const auto sustained = [&] { return tp.rows.empty() ? 0.0 : tp.rows.back()[1]; };
+  double failed = 0;      // the ratio of the level that failed; 0: none did
   std::int64_t ran = -1;  // at a failed level: the steps the stage ran, taken before it goes back
-  // The last equilibrated level, where the stage ends if a later one fails: the engine is rebuilt from its
-  // checkpoint (a resumed stage reads it back from the level's file); its level is the last row's.
+  // The last equilibrated level (tp.level - 1), where the stage ends if a later one fails: the engine is rebuilt
+  // from its checkpoint (a resumed stage reads it back from the level's file).
   std::optional<EngineCheckpoint> last_ok;
   if (s.resumed && !tp.rows.empty()) last_ok = resumed_level_state(ctx, s.stage.name, tp);
   for (;; ++tp.level) {
@@ -165,13 +165,12 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     const LevelOutcome outcome = equilibrate_level(ctx, s, p_, tp, sigma, last_ok.has_value());
     if (!outcome.reached) {
       failed = ratio;
-      ok = false;
       entry["failure"] = outcome.failure;
       if (ctx.options.progress)
         fmt::print(stderr, "[{}] sigma3/sigma1 = {:.4f}: {}; the largest sustained ratio is {:.4f}{}\n", s.stage.name,
-                   ratio, outcome.why, sustained, last_ok ? " (the stage ends in that level's state)" : "");
+                   ratio, outcome.why, sustained(), last_ok ? " (the stage ends in that level's state)" : "");
       ran = ctx.engine->report().step - s.first_step;
-      if (last_ok) ctx.go_back_to(*last_ok, ctx.stress_control(sigma_of(static_cast<int>(tp.rows.back()[0]))));
+      if (last_ok) ctx.go_back_to(*last_ok, ctx.stress_control(sigma_of(tp.level - 1)));
       break;
     }
     last_ok = ctx.engine->checkpoint();
@@ -184,17 +183,16 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     }
     tp.rows.push_back(row);
     tp.level_first_step = -1;
-    sustained = ratio;
   }
   // the stages after this one start from isotropic control at P, as after replay() (the live engine keeps the
   // last level's until a stage sets its own)
   ctx.hold_pressure(P);
-  entry["largest_sustained_ratio"] = sustained;
+  entry["largest_sustained_ratio"] = sustained();
   entry["failed_ratio"] = failed;
   entry["levels"] = tp.rows.size();
   entry["columns"] = kTriaxialColumns;
   entry["rows"] = tp.rows;
-  return {ok || last_ok.has_value(), ran >= 0 ? ran : ctx.engine->report().step - s.first_step};
+  return {failed == 0 || last_ok.has_value(), ran >= 0 ? ran : ctx.engine->report().step - s.first_step};
 }
 
 const char* TriaxialStage::end_text(bool) { return "triaxial loading ended"; }
