@@ -47,6 +47,7 @@ StageResult run_stage(run::RunContext& ctx, std::size_t k, bool resumed, nlohman
   const auto& stage = ctx.scene.stages[k];
   const auto t_stage = run::Clock::now();
   ctx.engine->set_material(ctx.material);
+  ctx.engine->set_skin(ctx.config.skin);
   StageResult sr;
   sr.name = stage.name;
   sj = {{"name", stage.name}, {"type", kind_name(stage.kind())}};
@@ -136,6 +137,7 @@ RunResult run_scene(const Scene& scene, const RunOptions& opt) {
     const auto& stage = scene.stages[k];
     if (stage.friction) ctx.material.friction = *stage.friction;
     if (stage.damping_ratio) ctx.material.damping_ratio = *stage.damping_ratio;
+    if (stage.skin) ctx.use_skin(*stage.skin);
     if (k < k0) {  // done before the checkpoint: replay only what later stages inherit
       std::visit([&](const auto& p) { run::stage_of(p).replay(ctx); }, stage.params);
       continue;

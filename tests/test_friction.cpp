@@ -206,6 +206,53 @@ TEST_P(FrictionBackend, HistorySurvivesAForcedRebuild) {
  }
 }
 
+// A new skin rebuilds the list now: every contact and its tangential history kept, fewer slots for a smaller
+// skin, the trajectory that of the old list to round-off. A list already built with the skin (a checkpoint's)
+// is kept.
+TEST_P(FrictionBackend, NewSkinRebuildsTheListAndKeepsTheContacts) {
+  const auto s = squeezed_gas(300, 24);
+  const auto c = cfg(GetParam(), 0.3, gs::ContactModel::Auto);
+  auto a = gs::make_engine(s, c);
+  auto b = gs::make_engine(s, c);
+  a->advance(200);
+  b->advance(200);
+  const auto before = a->snapshot();
+  const int slots = static_cast<int>(a->checkpoint().neighbors.neighbors.size());
+  const int builds = a->report().rebuilds;
+  a->set_skin(c.skin);
+  EXPECT_EQ(a->report().rebuilds, builds) << "the list already has this skin";
+  const double skin = 0.25 * c.skin;
+  a->set_skin(skin);
+  EXPECT_EQ(a->report().rebuilds, builds + 1);
+  const auto ck = a->checkpoint();
+  EXPECT_EQ(ck.neighbors.skin, skin);
+  EXPECT_LT(static_cast<int>(ck.neighbors.neighbors.size()), slots);
+  const auto after = a->snapshot();
+  std::map<std::pair<int, int>, gs::Vec3d> ft;
+  for (const auto& k : before.contacts) ft[{k.i, k.j}] = k.tangential_force;
+  ASSERT_EQ(before.contacts.size(), after.contacts.size());
+  for (const auto& k : after.contacts) {
+    ASSERT_TRUE(ft.count({k.i, k.j}));
+    EXPECT_EQ((ft[{k.i, k.j}]), k.tangential_force);
+  }
+  // an engine restored from a checkpoint of that list keeps it, whatever skin its configuration had
+  auto restored = gs::make_engine(ck, c);
+  restored->set_skin(skin);
+  EXPECT_EQ(restored->report().rebuilds, builds + 1);
+  a->advance(200);
+  b->advance(200);
+  restored->advance(200);
+  const auto sa = a->state(), sb = b->state(), sr = restored->state();
+  std::map<std::int64_t, std::size_t> in_b;  // a sorting engine's order depends on its rebuilds' steps
+  for (std::size_t i = 0; i < sb.particles.size(); ++i) in_b[sb.particles.id[i]] = i;
+  for (std::size_t i = 0; i < sa.particles.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_NEAR(sa.particles.position[i][k], sb.particles.position[in_b.at(sa.particles.id[i])][k], 1e-15);
+      ASSERT_EQ(sa.particles.position[i][k], sr.particles.position[i][k]);
+    }
+  EXPECT_EQ(a->report().rebuilds, restored->report().rebuilds);
+}
+
 TEST_P(FrictionBackend, StressIncludesTangentialForces) {
   const auto s = squeezed_gas(300, 23);
   auto c = cfg(GetParam(), 0.3, gs::ContactModel::Auto);

@@ -2,6 +2,7 @@
 // equilibrium at 10 kPa, then the outputs and `analyze`.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -283,6 +284,16 @@ TEST(Triaxial, StoppedInALevelThatFailsAndResumedEndsInTheLastSustainedOne) {
   const std::int64_t stop = summary.at("steps").get<std::int64_t>() + 5000;
   const fs::path part = dir / "part";
   ASSERT_EQ(gs::testing::run_cli(args(part, {"--stop-after", std::to_string(stop)})).code, 4);
+  {  // the loading's list has the stage's own skin (the scene's stages.1.skin), the compression's the scene's
+    const auto scene = gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/triaxial_A.toml", {});
+    ASSERT_TRUE(scene.stages.at(1).skin.has_value());
+    ASSERT_NE(*scene.stages.at(1).skin, scene.numerics.skin);
+    const auto& beads = gs::testing::small_a_state().state.particles;
+    const double d_max = 2.0 * *std::max_element(beads.radius.begin(), beads.radius.end());
+    gs::RunPosition pos;
+    EXPECT_DOUBLE_EQ(gs::read_checkpoint((part / "checkpoint.h5").string(), &pos).neighbors.skin,
+                     *scene.stages.at(1).skin * d_max);
+  }
   const auto resumed = gs::testing::run_cli(args(part, {"--resume", (part / "checkpoint.h5").string()}));
   ASSERT_EQ(resumed.code, 0) << resumed.err;
   // a resumed run's summary has the stages from the one it resumed in

@@ -109,13 +109,15 @@ using StageKindParams = std::variant<CompressParams, TriaxialParams, DilateParam
 // The `method` of a compress or triaxial stage; none for the other kinds.
 std::optional<RelaxationMethod> stage_method(const StageKindParams& p);
 
-// Stages run in order on one sample. Material overrides (friction, damping_ratio) hold from their stage on.
+// Stages run in order on one sample. Material overrides (friction, damping_ratio) and the Verlet skin hold from
+// their stage on.
 struct StageParams {
   std::string name;
   std::size_t entry = 0;                // its [[stages]] entry in the scene file, the k of stages.k.KEY (a
                                         // pressure list makes several stages of one entry)
   std::optional<double> friction;       // unset: unchanged
   std::optional<double> damping_ratio;  // unset: unchanged
+  std::optional<double> skin;           // Verlet skin / largest diameter; unset: unchanged
   bool save_state = false;              // write DIR/states/NAME.h5 at the end of the stage
   StageKindParams params;               // the kind and its own keys
   StageKind kind() const { return static_cast<StageKind>(params.index()); }

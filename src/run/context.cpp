@@ -112,7 +112,7 @@ RunContext::RunContext(const Scene& s, const RunOptions& o, Start start)
   const auto& num = scene.numerics;
   config.material = material;
   config.model = needs_frictional_engine(scene) ? ContactModel::Frictional : ContactModel::Frictionless;
-  config.skin = num.skin * 2.0 * scales.r_max;
+  use_skin(num.skin);
   config.sort_interval = num.sort_interval;
   config.backend = options.backend.empty() ? num.backend : options.backend;
   config.cell.mass = num.cell_mass_factor * scales.m_total;
@@ -333,9 +333,18 @@ void RunContext::print_progress(const std::string& stage, const StepReport& r) {
 
 void RunContext::go_back_to(const EngineCheckpoint& earlier, const CellControl& cell) {
   steps_undone_ += engine->report().step - earlier.state.step;
-  config.material = material;
   config.cell = cell;
-  engine = make_engine(earlier, config);
+  rebuild_engine(earlier);
+}
+
+void RunContext::rebuild_engine(const State& start) {
+  config.material = material;
+  engine = make_engine(start, config);
+}
+
+void RunContext::rebuild_engine(const EngineCheckpoint& start) {
+  config.material = material;
+  engine = make_engine(start, config);
 }
 
 analysis::Measurements RunContext::measure(const Snapshot& snap) const {
@@ -358,11 +367,13 @@ void RunContext::write_checkpoint() {
   schedule_->checkpointed(engine->report().step);
 }
 
-void RunContext::write_checkpoint_to(const std::string& path) {
+void RunContext::write_checkpoint_to(const std::string& path) { write_checkpoint_to(path, engine->checkpoint()); }
+
+void RunContext::write_checkpoint_to(const std::string& path, const EngineCheckpoint& engine_now) {
   flush_log();  // every row the checkpoint counts is in log.csv
   ResumePosition pos = position_;
   pos.output = schedule_->marks();
-  gs::write_checkpoint(path, engine->checkpoint(), engine->snapshot(),
+  gs::write_checkpoint(path, engine_now, engine->snapshot(),
                        {scene.source_text, "{}", scene.stages[pos.stage].name}, to_run_position(pos));
 }
 

@@ -60,9 +60,9 @@ class RunContext {
   std::int64_t first_step = 0;  // the engine's step when this process started (a state carries its count)
 
   MaterialParams material;  // in force: the scene's, with the stages' overrides so far
-  // The configuration for the next engine a stage builds: its time step is the run's first, its cell control
-  // the last one set; its material is the one at the last build (stages change the live engine's through
-  // set_material), so a stage that builds an engine sets config.material = material first.
+  // The configuration of the engines the run builds: its time step is the run's first, its cell control the
+  // last one set, its skin the one in force (use_skin); its material is the one at the last build (stages
+  // change the live engine's through set_material; rebuild_engine sets the one in force).
   EngineConfig config;
   // The pressure of the last compress or triaxial stage; before one, the first stage's, or the default
   // pressure (1e4 Pa) when the scene starts with a dilate or shake stage.
@@ -83,6 +83,9 @@ class RunContext {
   // The triaxial stage's progress, recorded by checkpoints; reset by begin_stage.
   TriaxialProgress& triaxial(TriaxialProgress start);
 
+  // The Verlet skin from now on, a fraction of the largest diameter (numerics.skin, a stage's `skin`): of
+  // config, so of every engine built later; the live engine's is the caller's to set (Engine::set_skin).
+  void use_skin(double fraction) { config.skin = fraction * 2.0 * scales.r_max; }
   // The target pressure and isotropic stress control to it (config.cell); the live engine's cell control
   // is the caller's to set.
   void hold_pressure(double pressure);
@@ -109,6 +112,10 @@ class RunContext {
   // with config (its material set to the one in force, its cell control to `cell`). The steps run since it
   // count in steps_undone().
   void go_back_to(const EngineCheckpoint& earlier, const CellControl& cell);
+  // A new engine from `start` (a state, or a checkpoint of this run's engine) with config, its material set to
+  // the one in force.
+  void rebuild_engine(const State& start);
+  void rebuild_engine(const EngineCheckpoint& start);
   // Steps this process ran and then went back over (go_back_to): with the engine's step count since
   // first_step, the steps it ran.
   std::int64_t steps_undone() const { return steps_undone_; }
@@ -121,8 +128,10 @@ class RunContext {
   // DIR/checkpoint.h5, from which --resume continues the run.
   void write_checkpoint();
   // A checkpoint of the run as it stands at `path` (also a state file), e.g. a triaxial level's state to go
-  // back to; the output schedule does not count it.
+  // back to; the output schedule does not count it. `engine_now`: the engine's checkpoint() at this step, when
+  // the caller has it already.
   void write_checkpoint_to(const std::string& path);
+  void write_checkpoint_to(const std::string& path, const EngineCheckpoint& engine_now);
   void flush_log();
 
  private:

@@ -40,10 +40,11 @@ Range in(double lo, double hi, const char* brackets, const char* note) {
 
 namespace {
 
-// Keys that more than one stage kind has: one range and doc line for all.
+// Keys that more than one stage kind (or a stage and a section) has: one range and doc line for all.
 const Range kPressureRange = positive("Pa");
 const char* const kPressureDoc = "target pressure P (Pa); compress: a list expands into a sweep, one stage per value";
 const Range kMaxStepsRange = at_least(1);
+const Range kSkinRange = in(0, 1, "(]", "fraction of the largest diameter");
 const char* const kMethodDoc =
     "how the stage equilibrates: damped dynamics, local (Cundall) damping or FIRE (docs/relaxation.md)";
 const char* const kMaxStepsDoc = "step budget (triaxial: per level); an exhausted budget ends the stage unmet";
@@ -83,7 +84,7 @@ const std::vector<Field<NumericsParams>>& numerics_fields() {
   static const std::vector<Field<S>> f = {
       {"time_step_factor", &S::time_step_factor, in(0, 2, "(]", "units of 1/omega_max"),
        "dt = factor / omega of the stiffest contact"},
-      {"skin", &S::skin, in(0, 1, "(]", "fraction of the largest diameter"), "Verlet skin / largest diameter"},
+      {"skin", &S::skin, kSkinRange, "Verlet skin / largest diameter"},
       {"cell_mass_factor", &S::cell_mass_factor, positive(), "inertia of each cell edge / total particle mass"},
       {"cell_damping", &S::cell_damping, non_negative(), "cell damping, a fraction of critical"},
       {"max_inertia_number", &S::max_inertia_number, positive(), "caps the cell strain rate at I sqrt(a P / m)"},
@@ -154,6 +155,7 @@ const std::vector<Field<StageParams>>& stage_fields() {
       {"name", &S::name, any(), "label in progress lines, summary and state file"},
       {"friction", &S::friction, non_negative(), "Coulomb friction from this stage on"},
       {"damping_ratio", &S::damping_ratio, in(0, 2, "[]"), "normal damping ratio from this stage on"},
+      {"skin", &S::skin, kSkinRange, "Verlet skin / largest diameter from this stage on"},
       {"save_state", &S::save_state, any(), "write DIR/states/NAME.h5 at the end of the stage"},
   };
   return f;

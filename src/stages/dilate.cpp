@@ -9,8 +9,7 @@ StageOutcome DilateStage::run(RunContext& ctx, const StageRun& s, nlohmann::json
     for (double& v : x) v *= p_.factor;
   for (double& L : st.cell.length) L *= p_.factor;
   st.cell.rate = {0, 0, 0};
-  ctx.config.material = ctx.material;
-  ctx.engine = make_engine(st, ctx.config);
+  ctx.rebuild_engine(st);
   entry["contacts_after"] = ctx.engine->report().contacts;
   return {true, 0};
 }

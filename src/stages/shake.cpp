@@ -56,7 +56,6 @@ StageOutcome ShakeStage::run(RunContext& ctx, const StageRun& s, nlohmann::json&
   entry["collisions_per_particle"] = 2.0 * ctx.engine->report().collisions / ctx.n_particles;
   entry["max_overlap_ratio"] = max_overlap;
   // back to the material in force and the stress control the stages before left (config.cell)
-  ctx.config.material = ctx.material;
   ctx.engine->set_material(ctx.material);
   ctx.engine->set_cell_control(ctx.config.cell);
   out.steps = ctx.engine->report().step - first;

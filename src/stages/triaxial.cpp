@@ -175,7 +175,8 @@ StageOutcome TriaxialStage::run(RunContext& ctx, const StageRun& s, nlohmann::js
     }
     last_ok = ctx.engine->checkpoint();
     if (ctx.writes())  // as a checkpoint at this step would be: the level not yet recorded
-      ctx.write_checkpoint_to(saved_state_path(ctx.options.out_dir, level_state_file(s.stage.name, tp.level)));
+      ctx.write_checkpoint_to(saved_state_path(ctx.options.out_dir, level_state_file(s.stage.name, tp.level)),
+                              *last_ok);
     const std::vector<double> row = level_row(ctx, p_, tp, s.stage.name, ratio, level_first);
     if (csv) {
       csv->row(row);

@@ -68,6 +68,9 @@ class Engine {
   // The stable step dt0: Damped steps by it, Fire bounds its own step by dt_min dt0 .. dt_max dt0.
   virtual void set_time_step(double dt) = 0;
   virtual void set_material(const MaterialParams& m) = 0;
+  // The Verlet skin (m) of every list build from now on. A list built with another skin is rebuilt now (as by
+  // rebuild_neighbors); one built with this skin (e.g. restored from a checkpoint) is kept.
+  virtual void set_skin(double skin) = 0;
   // Switching the method starts it afresh (FIRE: dt = dt_start dt0, alpha = alpha_start; the velocities kept);
   // the same method with new parameters keeps its state (a resumed stage continues where it stood).
   virtual void set_relaxation(const Relaxation& r) = 0;

@@ -152,6 +152,10 @@ class EngineImpl final : public Engine {
 
   // No force evaluation follows a forced rebuild, and a sort does not carry the forces: so no sort here.
   void rebuild_neighbors() override { rebuild(Sorting::Never); }
+  void set_skin(double skin) override {
+    config_.skin = skin;
+    if (neighbors_.skin != skin) rebuild(Sorting::Never);
+  }
 
   const StepReport& advance(std::int64_t n) override {
     // the snapshot diagnostics of the pair loop (energies, extremes, counts) on the last step only
