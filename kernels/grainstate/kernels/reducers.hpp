@@ -78,10 +78,11 @@ struct Chunked {
 };
 
 // The reduction of a chunked functor f(item, value) over `items` work items, in a result that does not
-// depend on the thread count or on which thread ran which item. Host backends: a dynamically scheduled
-// parallel_for (threads that finish early take items from the others: the two cores of a machine are
-// seldom equally fast), each item's value into partial(item), then partial(0) + partial(1) + ... in item
-// order on the host (identical on Serial and OpenMP at any thread count). Devices: parallel_reduce.
+// depend on the thread count or on which thread ran which item. Host backends: a statically scheduled
+// parallel_for (each thread takes the same contiguous run of items at every launch, so it finds their rows
+// in its own cache, and takes no lock to claim them; docs/performance.md), each item's value into
+// partial(item), then partial(0) + partial(1) + ... in item order on the host (identical on Serial and
+// OpenMP at any thread count). Devices: parallel_reduce.
 // partial is the caller's scratch, grown here without initialisation when too short.
 template <class Value>
 struct PartialValues {
@@ -104,7 +105,7 @@ void reduce_items(const char* label, int items, const F& f, Value& result, Parti
       scratch.partial = Kokkos::View<Value*, Kokkos::HostSpace>(
           Kokkos::view_alloc(Kokkos::WithoutInitializing, "grainstate::partial_values"), items + items / 4 + 16);
     const auto partial = scratch.partial;
-    Kokkos::RangePolicy<Space, Kokkos::Schedule<Kokkos::Dynamic>> policy(0, items);
+    Kokkos::RangePolicy<Space, Kokkos::Schedule<Kokkos::Static>> policy(0, items);
     policy.set_chunk_size(1);
     Kokkos::parallel_for(label, policy, KOKKOS_LAMBDA(int c) {
                            Value v;
