@@ -40,12 +40,13 @@ def main():
     if not rows or not levels or len(stage) != 1:
         sys.exit(f"handover_tail: {a.dir} is not a finished run with one triaxial stage")
 
-    # The run ends in its last sustained level: the summary's step count is the triaxial stage's end, and the
-    # stage's steps (the sustained levels', a failed level's not) lead back to its start.
-    ends, end = [], int(summary["steps"]) - int(stage[0]["steps"])
+    # The run ends in its last sustained level: the summary's step count is that level's end, and the sustained
+    # levels' steps (triaxial.csv) lead back to the stage's start. (The stage's own `steps` also counts a failed
+    # level's, which the run went back over; so do the log rows past that end.)
+    ends, end = [], int(summary["steps"]) - sum(int(float(lv["steps"])) for lv in levels)
     start0 = end
     for lv in levels:
-        end += int(lv["steps"])
+        end += int(float(lv["steps"]))
         ends.append(end)
 
     def holds(row, n, h):
