@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <stdexcept>
 
 #include "grainstate/analysis/measurements.hpp"
 #include "grainstate/initial.hpp"
@@ -337,15 +338,6 @@ void RunContext::go_back_to(const EngineCheckpoint& earlier, const CellControl& 
   rebuild_engine(earlier);
 }
 
-void RunContext::rebuild_engine(const State& start) {
-  config.material = material;
-  engine = make_engine(start, config);
-}
-
-void RunContext::rebuild_engine(const EngineCheckpoint& start) {
-  config.material = material;
-  engine = make_engine(start, config);
-}
 
 analysis::Measurements RunContext::measure(const Snapshot& snap) const {
   return analysis::measure(snap, min_contacts());
@@ -370,6 +362,8 @@ void RunContext::write_checkpoint() {
 void RunContext::write_checkpoint_to(const std::string& path) { write_checkpoint_to(path, engine->checkpoint()); }
 
 void RunContext::write_checkpoint_to(const std::string& path, const EngineCheckpoint& engine_now) {
+  if (engine_now.state.step != engine->report().step)
+    throw std::logic_error("write_checkpoint_to: the engine checkpoint is not of the engine's current step");
   flush_log();  // every row the checkpoint counts is in log.csv
   ResumePosition pos = position_;
   pos.output = schedule_->marks();

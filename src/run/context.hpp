@@ -61,8 +61,9 @@ class RunContext {
 
   MaterialParams material;  // in force: the scene's, with the stages' overrides so far
   // The configuration of the engines the run builds: its time step is the run's first, its cell control the
-  // last one set, its skin the one in force (use_skin); its material is the one at the last build (stages
-  // change the live engine's through set_material; rebuild_engine sets the one in force).
+  // last one set, its skin the one in force (use_skin). Its material is set to the one in force by
+  // rebuild_engine before each build (stages change the live engine's through set_material); the shake stage
+  // builds its own engine from a copy with its own material.
   EngineConfig config;
   // The pressure of the last compress or triaxial stage; before one, the first stage's, or the default
   // pressure (1e4 Pa) when the scene starts with a dilate or shake stage.
@@ -112,10 +113,13 @@ class RunContext {
   // with config (its material set to the one in force, its cell control to `cell`). The steps run since it
   // count in steps_undone().
   void go_back_to(const EngineCheckpoint& earlier, const CellControl& cell);
-  // A new engine from `start` (a state, or a checkpoint of this run's engine) with config, its material set to
-  // the one in force.
-  void rebuild_engine(const State& start);
-  void rebuild_engine(const EngineCheckpoint& start);
+  // A new engine from `start` (a State, or an EngineCheckpoint of this run's engine) with config, its material
+  // set to the one in force.
+  template <class Start>
+  void rebuild_engine(const Start& start) {
+    config.material = material;
+    engine = make_engine(start, config);
+  }
   // Steps this process ran and then went back over (go_back_to): with the engine's step count since
   // first_step, the steps it ran.
   std::int64_t steps_undone() const { return steps_undone_; }

@@ -105,8 +105,11 @@ void reduce_items(const char* label, int items, const F& f, Value& result, Parti
       scratch.partial = Kokkos::View<Value*, Kokkos::HostSpace>(
           Kokkos::view_alloc(Kokkos::WithoutInitializing, "grainstate::partial_values"), items + items / 4 + 16);
     const auto partial = scratch.partial;
+    // one chunk of contiguous items per thread: the same run at every launch, however the backend's static
+    // schedule deals chunks out
+    const int threads = Space().concurrency();
     Kokkos::RangePolicy<Space, Kokkos::Schedule<Kokkos::Static>> policy(0, items);
-    policy.set_chunk_size(1);
+    policy.set_chunk_size(items > 0 ? (items + threads - 1) / threads : 1);
     Kokkos::parallel_for(label, policy, KOKKOS_LAMBDA(int c) {
                            Value v;
                            reset_private(v);
