@@ -338,7 +338,6 @@ void RunContext::go_back_to(const EngineCheckpoint& earlier, const CellControl& 
   rebuild_engine(earlier);
 }
 
-
 analysis::Measurements RunContext::measure(const Snapshot& snap) const {
   return analysis::measure(snap, min_contacts());
 }
