@@ -73,8 +73,8 @@ const std::vector<std::string> kKeys = {
     "equilibrium.check_interval", "stages.0.type", "stages.0.name", "stages.0.pressure", "stages.0.max_steps",
     "stages.0.friction", "stages.0.damping_ratio", "stages.0.skin", "stages.0.save_state", "stages.0.factor",
     "stages.0.collisions_per_particle", "stages.0.velocity", "stages.0.stress_step", "stages.0.max_ratio",
-    "stages.0.moduli", "stages.0.method", "stages.0.failure_strain", "output.log_interval", "output.vtk_interval", "output.progress_seconds",
-    "output.checkpoint_interval", "sample.unknown_key", "numerics.nope"};
+    "stages.0.moduli", "stages.0.method", "stages.0.failure_strain", "output.log_interval", "output.vtk_interval",
+    "output.progress_seconds", "output.checkpoint_interval", "sample.unknown_key", "numerics.nope"};
 const std::vector<std::string> kValues = {
     "-1", "0", "1", "2", "0.5", "1e308", "-1e308", "1e-320", "nan", "inf", "-inf", "\"text\"", "\"\"", "true",
     "[1, 2]", "[]", "{a = 1}", "4294967346", "2147483647", "9223372036854775807", "-9223372036854775808",
