@@ -3,6 +3,7 @@
 //
 //   build/bin/bench_dense_steps [--steps N] [--sizes 4096,32768,262144] [--backends serial,openmp] [--friction MU]
 //                               [--lammps DIR] [--sort N] [--packing FILE.h5] [--triad-mib M] [--profile]
+//                               [--launch session|per-kernel]
 //
 // --lammps DIR also writes each size's packing as DIR/packing_<N>.data (LAMMPS atom_style sphere), so that
 // bench/lammps_side_by_side.sh times LAMMPS on the identical configuration. --sort N reorders the
@@ -18,7 +19,9 @@
 // the time it waited for a shared core; with threads, their waits at barriers count).
 // --profile adds a table of where the step time goes: the three step kernels (kick + drift, pair loop,
 // gather + second kick), timed by Kokkos Tools callbacks, the list rebuilds (Engine::neighbor_seconds), and
-// the rest (the host's cell dynamics, launch and reduction overheads).
+// the rest (the host's cell dynamics, launch and reduction overheads). It times a launch per reduction
+// (`--launch per-kernel`, whatever --launch says), since the Kokkos Tools see a session as one launch. --launch sets
+// EngineConfig::launch (host_team.hpp; default: session).
 //
 // The packing: a 16^3 simple-cubic lattice (spacing 1.6 d, jitter 0.2 d) compressed at constant strain
 // rate to Phi = 0.645 over 40000 steps of 2e-8 s and relaxed 2000 steps (the protocol of the LAMMPS
@@ -47,12 +50,14 @@ constexpr double kD = 1e-3, kRho = 2500, kDt = 2e-8;
 
 double g_friction = 0.0;  // --friction MU: time the Hertz-Mindlin engine instead
 int g_sort = 0;           // --sort N: spatial sort every N list builds
+gs::StepLaunch g_launch = gs::StepLaunch::Session;  // --launch per-kernel: a launch per reduction
 
 gs::EngineConfig base_config(const std::string& backend) {
   gs::EngineConfig c;
   c.backend = backend;
   c.material.friction = g_friction;
   c.sort_interval = g_sort;
+  c.launch = g_launch;
   c.skin = 0.1 * kD;
   c.time_step = kDt;
   c.material.damping_ratio = 0.5;
@@ -259,9 +264,18 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--friction")) g_friction = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--lammps")) o.lammps_dir = argv[++i];
     else if (!std::strcmp(argv[i], "--sort")) g_sort = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--launch")) {
+      const std::string l = argv[++i];
+      if (l != "session" && l != "per-kernel") {
+        fmt::print(stderr, "--launch: '{}' is neither session nor per-kernel\n", l);
+        return 1;
+      }
+      g_launch = l == "session" ? gs::StepLaunch::Session : gs::StepLaunch::PerKernel;
+    }
     else if (!std::strcmp(argv[i], "--packing")) packing_file = argv[++i];
     else if (!std::strcmp(argv[i], "--triad-mib")) o.triad_mib = std::strtoul(argv[++i], nullptr, 10);
   }
+  if (o.profile) g_launch = gs::StepLaunch::PerKernel;
   const double mu = g_friction;
   gs::State base;
   if (!packing_file.empty() && std::filesystem::exists(packing_file)) {

@@ -4,10 +4,14 @@
 
 #include <Kokkos_Core.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <vector>
 
 #include "grainstate/analysis/measurements.hpp"
 #include "grainstate/kernels/engine.hpp"
+#include "grainstate/kernels/host_team.hpp"
 #include "grainstate/run.hpp"
 #include "grainstate/scene.hpp"
 #include "testing_samples.hpp"
@@ -151,7 +155,8 @@ namespace {
 
 // GPU readiness: the time loop launches a fixed number of kernels per step and copies nothing between
 // host and device (the three reductions return their few scalars; no deep_copy). Counted with the Kokkos
-// Tools callbacks on a crystal at rest (no list rebuild in the counted steps).
+// Tools callbacks on a crystal at rest (no list rebuild in the counted steps). On host backends the steps
+// between list builds run in one session (host_team.hpp): one launch per advance.
 std::uint64_t g_launches = 0, g_copies = 0;
 void count_launch(const char*, const std::uint32_t, std::uint64_t*) { ++g_launches; }
 void count_copy(Kokkos::Tools::SpaceHandle, const char*, const void*, Kokkos::Tools::SpaceHandle, const char*,
@@ -161,29 +166,86 @@ void count_copy(Kokkos::Tools::SpaceHandle, const char*, const void*, Kokkos::To
 
 TEST_P(EngineBackend, ThreeLaunchesAndNoCopiesPerStep) {
   namespace kt = Kokkos::Tools::Experimental;
-  for (double mu : {0.0, 0.3}) {
-    const auto snap = gs::testing::lattice_snapshot(gs::testing::Lattice::FaceCentredCubic, 4, 0.999e-3, 1e-3,
-                                                    kDensity, kYoung, kPoisson);
-    auto c = squeezed_gas_config(GetParam(), 2e-8);
-    c.material.friction = mu;
-    for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 0.0};
-    auto e = gs::make_engine(snap.state, c);
-    e->advance(10);
-    const int rebuilds = e->report().rebuilds;
-    g_launches = g_copies = 0;
-    kt::set_begin_parallel_for_callback(count_launch);
-    kt::set_begin_parallel_reduce_callback(count_launch);
-    kt::set_begin_parallel_scan_callback(count_launch);
-    kt::set_begin_deep_copy_callback(count_copy);
-    e->advance(100);
-    kt::set_begin_parallel_for_callback(nullptr);
-    kt::set_begin_parallel_reduce_callback(nullptr);
-    kt::set_begin_parallel_scan_callback(nullptr);
-    kt::set_begin_deep_copy_callback(nullptr);
-    ASSERT_EQ(e->report().rebuilds, rebuilds) << "the crystal must stay put";
-    EXPECT_EQ(g_launches, 300u) << "mu " << mu << ": kick-drift, pair loop, gather + kick";
-    EXPECT_EQ(g_copies, 0u) << "mu " << mu;
-  }
+  for (const auto launch : {gs::StepLaunch::PerKernel, gs::StepLaunch::Session})
+    for (double mu : {0.0, 0.3}) {
+      const auto snap = gs::testing::lattice_snapshot(gs::testing::Lattice::FaceCentredCubic, 4, 0.999e-3, 1e-3,
+                                                      kDensity, kYoung, kPoisson);
+      auto c = squeezed_gas_config(GetParam(), 2e-8);
+      c.material.friction = mu;
+      c.launch = launch;
+      for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 0.0};
+      auto e = gs::make_engine(snap.state, c);
+      e->advance(10);
+      const int rebuilds = e->report().rebuilds;
+      g_launches = g_copies = 0;
+      kt::set_begin_parallel_for_callback(count_launch);
+      kt::set_begin_parallel_reduce_callback(count_launch);
+      kt::set_begin_parallel_scan_callback(count_launch);
+      kt::set_begin_deep_copy_callback(count_copy);
+      e->advance(100);
+      e->advance(50);
+      kt::set_begin_parallel_for_callback(nullptr);
+      kt::set_begin_parallel_reduce_callback(nullptr);
+      kt::set_begin_parallel_scan_callback(nullptr);
+      kt::set_begin_deep_copy_callback(nullptr);
+      ASSERT_EQ(e->report().rebuilds, rebuilds) << "the crystal must stay put";
+      if (launch == gs::StepLaunch::PerKernel || GetParam() == "cuda")
+        EXPECT_EQ(g_launches, 450u) << "mu " << mu << ": kick-drift, pair loop, gather + kick";
+      else
+        EXPECT_EQ(g_launches, 2u) << "mu " << mu << ": one session per advance";
+      EXPECT_EQ(g_copies, 0u) << "mu " << mu;
+    }
 }
+
+}  // namespace
+
+namespace {
+
+// A session's team (host_team.hpp): every item of every posted job is run once, by one member, in the
+// contiguous shares that make the same bits as a launch; the leader's exception ends the session, is
+// rethrown, and leaves the team free for the next session.
+template <class Space>
+void check_sessions() {
+  gs::StepSession<Space> session(gs::StepLaunch::Session);
+  EXPECT_FALSE(session.active());
+  std::vector<int> runs(1000, 0), owner(1000, -1);
+  session.run("test::session", [&] {
+    EXPECT_TRUE(session.active());
+    for (int items : {0, 1, 2, 3, 7, 1000}) {
+      std::fill(runs.begin(), runs.end(), 0);
+      session.run_shares(items, [&](int begin, int end) {
+        for (int i = begin; i < end; ++i) {
+          ++runs[i];
+          owner[i] = begin;
+        }
+      });
+      for (int i = 0; i < items; ++i) ASSERT_EQ(runs[i], 1) << items << " items, item " << i;
+      for (int i = items; i < 1000; ++i) ASSERT_EQ(runs[i], 0);
+      // contiguous shares: an item's share starts at or before it, and the shares' starts rise
+      for (int i = 1; i < items; ++i) ASSERT_GE(owner[i], owner[i - 1]);
+    }
+    bool nested = false;
+    session.run("test::nested", [&] { nested = true; });  // already in a session: runs in place
+    EXPECT_TRUE(nested);
+  });
+  EXPECT_FALSE(session.active());
+  EXPECT_THROW(session.run("test::throws",
+                           [&] {
+                             session.run_shares(10, [](int, int) {});
+                             throw std::runtime_error("leader");
+                           }),
+               std::runtime_error);
+  EXPECT_FALSE(session.active());
+  int after = 0;
+  session.run("test::after", [&] { session.run_shares(100, [&](int b, int e) { Kokkos::atomic_add(&after, e - b); }); });
+  EXPECT_EQ(after, 100);
+  gs::StepSession<Space> per_kernel(gs::StepLaunch::PerKernel);
+  per_kernel.run("test::per_kernel", [&] { EXPECT_FALSE(per_kernel.active()); });
+}
+
+TEST(StepSession, SerialDealsOutEveryItemOnceAndRethrows) { check_sessions<Kokkos::Serial>(); }
+#ifdef KOKKOS_ENABLE_OPENMP
+TEST(StepSession, OpenMPDealsOutEveryItemOnceAndRethrows) { check_sessions<Kokkos::OpenMP>(); }
+#endif
 
 }  // namespace

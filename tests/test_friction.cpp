@@ -450,18 +450,23 @@ TEST_P(InvarianceBackend, TrajectoryIsBitwiseTheSerialOne) {
   // strain rate: the cell is prescribed; stress: the cell follows the reduced stress, so the reductions too
   // must be bitwise the serial ones (each work item's partial value, summed in item order: reducers.hpp)
   // and with spatial sorting at every list build (the sort's order must not depend on the backend either)
+  // and whether the steps between list builds run in sessions or a launch per reduction (host_team.hpp)
+  for (const auto launch : {gs::StepLaunch::Session, gs::StepLaunch::PerKernel})
   for (int sort : {0, 1})
   for (const auto mode : {gs::AxisControl::Mode::StrainRate, gs::AxisControl::Mode::Stress})
     for (double mu : {0.0, 0.3}) {
       SCOPED_TRACE("sort_interval " + std::to_string(sort));
+      SCOPED_TRACE(launch == gs::StepLaunch::Session ? "sessions" : "a launch per reduction");
       const bool stress = mode == gs::AxisControl::Mode::Stress;
       const auto s = squeezed_gas(300, 17);
       auto c = cfg("serial", mu, gs::ContactModel::Auto);
       c.sort_interval = sort;
       if (!stress)
         for (auto& a : c.cell.axis) a = {gs::AxisControl::Mode::StrainRate, 20.0};  // compression
+      c.launch = gs::StepLaunch::PerKernel;
       auto reference = gs::make_engine(s, c);
       c.backend = GetParam();
+      c.launch = launch;
       auto other = gs::make_engine(s, c);
       reference->advance(400);
       other->advance(400);

@@ -11,6 +11,7 @@
 #include "grainstate/kernels/contact_formulas.hpp"
 #include "grainstate/kernels/fire_params.hpp"
 #include "grainstate/kernels/relaxation_method.hpp"
+#include "grainstate/kernels/step_launch.hpp"
 #include "grainstate/kernels/state.hpp"  // State, Snapshot, StepReport, EngineCheckpoint
 
 namespace gs {
@@ -56,6 +57,7 @@ struct EngineConfig {
   double time_step = 0.0;  // s
   int sort_interval = 0;   // reorder particles by bin every this many list builds (0: never; never the first)
   std::string backend = "default";  // serial | openmp | cuda | default
+  StepLaunch launch = StepLaunch::Session;  // host backends (host_team.hpp)
 };
 
 class Engine {

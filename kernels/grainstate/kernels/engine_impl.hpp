@@ -158,11 +158,34 @@ class EngineImpl final : public Engine {
   }
 
   const StepReport& advance(std::int64_t n) override {
-    // the snapshot diagnostics of the pair loop (energies, extremes, counts) on the last step only
-    for (std::int64_t k = 0; k < n; ++k) {
-      if (k + 1 < n) step_by_method<false>();
-      else step_by_method<true>();
-      if (!report_.finite) break;
+    if (fire_.active) {
+      for (std::int64_t k = 0; k < n && report_.finite; ++k) {
+        if (k + 1 < n) fire_step<false>();
+        else fire_step<true>();
+      }
+      return report_;
+    }
+    // The steps between two list builds run in one session (host_team.hpp); a build runs between sessions.
+    std::int64_t k = 0;
+    bool drifted = false;  // step k's cell move and drift are done: its forces are next
+    while (k < n) {
+      session_.run("grainstate::steps", [&] {
+        for (;;) {
+          if (!drifted) {
+            const Drift d = begin_step();
+            if (d == Drift::NotFinite) return;
+            drifted = true;
+            if (d == Drift::RebuildDue) return;
+          }
+          // the snapshot diagnostics of the pair loop (energies, extremes, counts) on the last step only
+          if (k + 1 < n) finish_step<false>();
+          else finish_step<true>();
+          drifted = false;
+          if (++k == n || !report_.finite) return;
+        }
+      });
+      if (!drifted || !report_.finite) break;
+      rebuild();
     }
     return report_;
   }
@@ -251,18 +274,9 @@ class EngineImpl final : public Engine {
     return perm;
   }
 
-  // One step of the relaxation in force; Full: the force evaluation records the report's contact quantities
-  // (compute_forces).
-  template <bool Full>
-  void step_by_method() {
-    if (fire_.active) fire_step<Full>();
-    else step<Full>();
-  }
-
-  // Cell dynamics (host scalars only), then the device half kick + drift + remap, the list rebuild when
-  // due, the pair loop and the second half kick.
-  template <bool Full>
-  void step() {
+  // The first part of a damped step: cell dynamics (host scalars only), then the half kick + drift + remap.
+  enum class Drift { Done, RebuildDue, NotFinite };
+  Drift begin_step() {
     const double dt = report_.dt;
     const CellMotion next = advance_cell(config_.cell, {to_array(cell_.L), to_array(cell_.rate)}, report_.stress,
                                          report_.affine_modulus, dt);
@@ -273,9 +287,16 @@ class EngineImpl final : public Engine {
     const double max_d2 = kick_drift(scale, dt);
     if (!(max_d2 < kNonFiniteDisplacement)) {  // a position is NaN or infinite: stop before binning it
       report_.finite = false;
-      return;
+      return Drift::NotFinite;
     }
-    if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
+    return neighbors_.needs_rebuild(std::sqrt(max_d2), cell_) ? Drift::RebuildDue : Drift::Done;
+  }
+
+  // The rest of the step, on the list in force: the pair loop and the second half kick. Full: the force
+  // evaluation records the report's contact quantities (compute_forces).
+  template <bool Full>
+  void finish_step() {
+    const double dt = report_.dt;
     compute_forces<Full>();
     kick(dt);
     report_.step += 1;
@@ -365,7 +386,7 @@ class EngineImpl final : public Engine {
     FireStats stats;
     const int n = particles_.size();
     using Pass = Chunked<Measure, FireStats, kParticleChunk>;
-    reduce_items<Space>("grainstate::fire::measure", Pass::work_items(n), Pass{fire_measure(), n}, stats,
+    reduce_items(session_, "grainstate::fire::measure", Pass::work_items(n), Pass{fire_measure(), n}, stats,
                         fire_partials_);
     return bead_sums(stats);
   }
@@ -397,12 +418,12 @@ class EngineImpl final : public Engine {
     const int n = particles_.size();
     if constexpr (kScatter) {
       using Pass = Chunked<Fused<Drift, ClearSums<VRows, kFrictional>, double>, double, kParticleChunk>;
-      reduce_items<Space>(name, Pass::work_items(n),
+      reduce_items(session_, name, Pass::work_items(n),
                           Pass{{drift, {rows_of<3>(particles_.f), rows_of<3>(particles_.torque)}}, n}, max_d2,
                           drift_partials_);
     } else {
       using Pass = Chunked<Drift, double, kParticleChunk>;
-      reduce_items<Space>(name, Pass::work_items(n), Pass{drift, n}, max_d2, drift_partials_);
+      reduce_items(session_, name, Pass::work_items(n), Pass{drift, n}, max_d2, drift_partials_);
     }
     return max_d2 > 0.0 ? max_d2 : 0.0;
   }
@@ -420,7 +441,7 @@ class EngineImpl final : public Engine {
       const ScopedRegion region("grainstate::contacts");
       const int slots = neighbors_.slots;
       using Kernel = PairForces<Law, PRows, VRows, Scalars, IntView, HistoryColumns, Sink, Full, kChunk>;
-      reduce_items<Space>(kFrictional ? "grainstate::contacts::hertz_mindlin" : "grainstate::contacts::hertz",
+      reduce_items(session_, kFrictional ? "grainstate::contacts::hertz_mindlin" : "grainstate::contacts::hertz",
                           (slots + kChunk - 1) / kChunk,
                           Kernel{law_, cell_, rows_of<4>(particles_.x), rows_of<4>(particles_.v),
                                  rows_of<3>(particles_.omega), particles_.radius, particles_.mass, neighbors_.owner,
@@ -467,12 +488,12 @@ class EngineImpl final : public Engine {
     if constexpr (kScatter) {
       using Finish = ScaleCouples<VRows, Scalars, kFrictional>;
       using Pass = Chunked<Fused<Finish, Then, Stats>, Stats, kParticleChunk>;
-      reduce_items<Space>(name, Pass::work_items(n), Pass{{Finish{torque, particles_.radius}, then}, n}, stats,
+      reduce_items(session_, name, Pass::work_items(n), Pass{{Finish{torque, particles_.radius}, then}, n}, stats,
                           partials);
     } else {
       using Gather = GatherForces<VRows, Scalars, IntView, OutputRows, kFrictional>;
       using Pass = Chunked<Fused<Gather, Then, Stats>, Stats, kParticleChunk>;
-      reduce_items<Space>(name, Pass::work_items(n),
+      reduce_items(session_, name, Pass::work_items(n),
                           Pass{{Gather{f, torque, particles_.radius, neighbors_.offsets, neighbors_.in_offsets,
                                        neighbors_.in_slots, rows_of(output_)},
                                 then},
@@ -590,6 +611,7 @@ class EngineImpl final : public Engine {
   Relaxation relaxation_;
   FireState fire_;       // active: the engine steps by FIRE
   FireSums fire_beads_;  // the beads' FIRE sums at the current forces
+  StepSession<Space> session_{config_.launch};
   Cell cell_{};
   double contact_range_ = 0;
   std::array<double, 6> contact_virial_{};

@@ -5,6 +5,7 @@
 #include <type_traits>
 
 #include "grainstate/kernels/compat.hpp"
+#include "grainstate/kernels/host_team.hpp"
 
 namespace gs {
 
@@ -78,11 +79,12 @@ struct Chunked {
 };
 
 // The reduction of a chunked functor f(item, value) over `items` work items, in a result that does not
-// depend on the thread count or on which thread ran which item. Host backends: a statically scheduled
-// parallel_for (each thread takes the same contiguous run of items at every launch, so it finds their rows
-// in its own cache, and takes no lock to claim them; docs/performance.md), each item's value into
+// depend on the thread count or on which thread ran which item. Host backends: each item's value into
 // partial(item), then partial(0) + partial(1) + ... in item order on the host (identical on Serial and
-// OpenMP at any thread count). Devices: parallel_reduce.
+// OpenMP at any thread count). The items are dealt out in one contiguous share per thread, the same at every
+// launch (each thread finds their rows in its own cache and takes no lock to claim them; docs/performance.md):
+// by the session's team while `session` is active (host_team.hpp), else by a statically scheduled
+// parallel_for. Devices: parallel_reduce.
 // partial is the caller's scratch, grown here without initialisation when too short.
 template <class Value>
 struct PartialValues {
@@ -98,25 +100,31 @@ Kokkos::Max<double> device_reducer(double& v, Space) {
 }
 
 template <class Space, class F, class Value>
-void reduce_items(const char* label, int items, const F& f, Value& result, PartialValues<Value>& scratch) {
+void reduce_items(StepSession<Space>& session, const char* label, int items, const F& f, Value& result,
+                  PartialValues<Value>& scratch) {
   using memory_space = typename Space::memory_space;
   if constexpr (std::is_same<memory_space, Kokkos::HostSpace>::value) {
     if (scratch.partial.extent(0) < static_cast<std::size_t>(items))
       scratch.partial = Kokkos::View<Value*, Kokkos::HostSpace>(
           Kokkos::view_alloc(Kokkos::WithoutInitializing, "grainstate::partial_values"), items + items / 4 + 16);
     const auto partial = scratch.partial;
-    // one chunk of contiguous items per thread: the same run at every launch, however the backend's static
-    // schedule deals chunks out
-    const int threads = Space().concurrency();
-    Kokkos::RangePolicy<Space, Kokkos::Schedule<Kokkos::Static>> policy(0, items);
-    policy.set_chunk_size(items > 0 ? (items + threads - 1) / threads : 1);
-    Kokkos::parallel_for(label, policy, KOKKOS_LAMBDA(int c) {
-                           Value v;
-                           reset_private(v);
-                           f(c, v);
-                           partial(c) = v;
-                         });
-    Kokkos::fence();
+    const auto values = [&](int begin, int end) {
+      for (int c = begin; c < end; ++c) {
+        Value v;
+        reset_private(v);
+        f(c, v);
+        partial(c) = v;
+      }
+    };
+    if (session.active()) {
+      session.run_shares(items, values);
+    } else {
+      const int threads = Space().concurrency();
+      Kokkos::RangePolicy<Space, Kokkos::Schedule<Kokkos::Static>> policy(0, items);
+      policy.set_chunk_size(items > 0 ? (items + threads - 1) / threads : 1);
+      Kokkos::parallel_for(label, policy, [=](int c) { values(c, c + 1); });
+      Kokkos::fence();
+    }
     reset_private(result);
     for (int c = 0; c < items; ++c) join_private(result, partial(c));
   } else {

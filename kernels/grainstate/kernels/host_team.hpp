@@ -1,0 +1,144 @@
+#pragma once
+// Step sessions: many reductions in one launch of a host backend.
+//
+// A Kokkos launch on a host backend forks and joins its threads; on two threads that costs about twenty times
+// a team barrier (docs/performance.md, "Launches on host backends"), and a small sample's time step is only
+// a few launches of a few microseconds each. A session is one launch of a team of the host threads. Its
+// first thread, the leader, runs the caller's code; every reduction that code reaches (reduce_items) is
+// posted to the team: each thread takes its contiguous share of the work items and writes every item's value
+// into the caller's partial values, the team meets at a barrier, and the leader adds the values in item
+// order, as after a launch of its own. The items, their values and the order of the sums are those of a
+// launch per reduction, so a session gives the same bits.
+//
+// Inside a session only reductions may be parallel: Kokkos 3.4 refuses a nested parallel_reduce or scan,
+// so code that builds a list (or anything else that launches) runs between sessions. An exception thrown
+// in the leader's code ends the session and is rethrown by run(). Device spaces have no sessions: run()
+// calls the code, whose reductions launch as usual.
+#include <algorithm>
+#include <atomic>
+#include <exception>
+#include <thread>
+#include <type_traits>
+
+#include "grainstate/kernels/compat.hpp"
+#include "grainstate/kernels/step_launch.hpp"
+
+namespace gs {
+
+template <class Space, bool Host = std::is_same<typename Space::memory_space, Kokkos::HostSpace>::value>
+class StepSession {
+ public:
+  explicit StepSession(StepLaunch) {}
+  bool active() const { return false; }
+  template <class Body>
+  void run(const char*, Body&& body) {
+    body();
+  }
+};
+
+template <class Space>
+class StepSession<Space, true> {
+  using Policy = Kokkos::TeamPolicy<Space>;
+  using Member = typename Policy::member_type;
+  // One posted reduction: run(work, begin, end) computes the values of items [begin, end).
+  struct Job {
+    void (*run)(const void* work, int begin, int end) = nullptr;  // nullptr: the session ends
+    const void* work = nullptr;
+    int items = 0;
+  };
+
+ public:
+  explicit StepSession(StepLaunch launch) : launch_(launch) {}
+  StepSession(const StepSession&) = delete;
+  StepSession& operator=(const StepSession&) = delete;
+
+  // True while the leader runs a session's code: reductions are then posted to its team.
+  bool active() const { return leader_ != nullptr; }
+
+  template <class Body>
+  void run(const char* label, Body&& body) {
+    if (launch_ == StepLaunch::PerKernel || active()) {
+      body();
+      return;
+    }
+    std::exception_ptr error;
+    const auto team = [&](const Member& m) {
+      if (m.team_rank() != 0) return serve(m);
+      leader_ = &m;
+      try {
+        body();
+      } catch (...) {
+        error = std::current_exception();
+      }
+      job_ = Job{};
+      rendezvous_.meet();  // releases the team from serve()
+      leader_ = nullptr;
+    };
+    const int size = std::min(Space().concurrency(), Policy(1, 1).team_size_max(team, Kokkos::ParallelForTag()));
+    rendezvous_.size = size;
+    Kokkos::parallel_for(label, Policy(1, size), team);
+    Kokkos::fence();
+    if (error) std::rethrow_exception(error);
+  }
+
+  // The leader posts run(begin, end) over [0, items), dealt out to the team in contiguous shares. Returns when
+  // every member has run its share.
+  template <class Run>
+  void run_shares(int items, const Run& run) {
+    job_ = Job{&run_share<Run>, &run, items};
+    rendezvous_.meet();
+    share(*leader_, job_);
+    rendezvous_.meet();
+  }
+
+ private:
+  template <class Run>
+  static void run_share(const void* run, int begin, int end) {
+    (*static_cast<const Run*>(run))(begin, end);
+  }
+
+  // The member's contiguous share of the job's items (the same for every job of the same size).
+  static void share(const Member& m, const Job& j) {
+    const int per = (j.items + m.team_size() - 1) / m.team_size();
+    const int begin = std::min(j.items, m.team_rank() * per);
+    j.run(j.work, begin, std::min(j.items, begin + per));
+  }
+
+  void serve(const Member& m) {
+    for (;;) {
+      rendezvous_.meet();  // a job is posted
+      const Job j = job_;
+      if (j.run == nullptr) return;
+      share(m, j);
+      rendezvous_.meet();  // the job is done
+    }
+  }
+
+  // A barrier of the team's threads that spins: a member waits for the leader's host work between two jobs
+  // (microseconds), where Kokkos's team barrier soon backs off to sleeping and wakes late. After a long wait
+  // (a thread descheduled on a busy machine) it yields the core at every turn.
+  struct Rendezvous {
+    alignas(64) std::atomic<int> arrived{0};
+    alignas(64) std::atomic<unsigned> generation{0};
+    int size = 1;
+    void meet() {
+      if (size == 1) return;
+      const unsigned g = generation.load(std::memory_order_acquire);
+      if (arrived.fetch_add(1, std::memory_order_acq_rel) == size - 1) {
+        arrived.store(0, std::memory_order_relaxed);
+        generation.store(g + 1, std::memory_order_release);
+        return;
+      }
+      for (long spins = 0; generation.load(std::memory_order_acquire) == g; ++spins)
+        if (spins > kSpinsBeforeYield) std::this_thread::yield();
+    }
+    static constexpr long kSpinsBeforeYield = 1 << 16;
+  };
+
+  StepLaunch launch_;
+  const Member* leader_ = nullptr;
+  Job job_;
+  Rendezvous rendezvous_;
+};
+
+}  // namespace gs
