@@ -157,31 +157,26 @@ class EngineImpl final : public Engine {
     if (neighbors_.skin != skin) rebuild(Sorting::Never);
   }
 
+  // A step is one move, or two for a frictional FIRE reset (its back pass, then the step from rest). A move
+  // is its drift (begin_move), a list build when due, then its force evaluation (finish_move). The moves
+  // between two list builds run in one session (host_team.hpp); a build runs between sessions.
   const StepReport& advance(std::int64_t n) override {
-    if (fire_.active) {
-      for (std::int64_t k = 0; k < n && report_.finite; ++k) {
-        if (k + 1 < n) fire_step<false>();
-        else fire_step<true>();
-      }
-      return report_;
-    }
-    // The steps between two list builds run in one session (host_team.hpp); a build runs between sessions.
     std::int64_t k = 0;
-    bool drifted = false;  // step k's cell move and drift are done: its forces are next
+    bool drifted = false;  // the move's drift is done: its forces are next
+    fire_reset_back_done_ = false;
     while (k < n) {
       session_.run("grainstate::steps", [&] {
         for (;;) {
           if (!drifted) {
-            const Drift d = begin_step();
+            const Drift d = begin_move();
             if (d == Drift::NotFinite) return;
             drifted = true;
             if (d == Drift::RebuildDue) return;
           }
           // the snapshot diagnostics of the pair loop (energies, extremes, counts) on the last step only
-          if (k + 1 < n) finish_step<false>();
-          else finish_step<true>();
+          const bool stepped = k + 1 < n ? finish_move<false>() : finish_move<true>();
           drifted = false;
-          if (++k == n || !report_.finite) return;
+          if (!report_.finite || (stepped && ++k == n)) return;
         }
       });
       if (!drifted || !report_.finite) break;
@@ -274,26 +269,45 @@ class EngineImpl final : public Engine {
     return perm;
   }
 
-  // The first part of a damped step: cell dynamics (host scalars only), then the half kick + drift + remap.
   enum class Drift { Done, RebuildDue, NotFinite };
-  Drift begin_step() {
-    const double dt = report_.dt;
-    const CellMotion next = advance_cell(config_.cell, {to_array(cell_.L), to_array(cell_.rate)}, report_.stress,
-                                         report_.affine_modulus, dt);
-    const Vec3 Lnew = to_vec3(next.length);
-    const Vec3 scale = {Lnew.x / cell_.L.x, Lnew.y / cell_.L.y, Lnew.z / cell_.L.z};
-    cell_.L = Lnew;
-    cell_.rate = to_vec3(next.rate);
-    const double max_d2 = kick_drift(scale, dt);
-    if (!(max_d2 < kNonFiniteDisplacement)) {  // a position is NaN or infinite: stop before binning it
+  Drift begin_move() { return fire_.active ? fire_begin_move() : begin_step(); }
+  // true when the move ended a step
+  template <bool Full>
+  bool finish_move() {
+    if (!fire_.active) {
+      finish_step<Full>();
+      return true;
+    }
+    return fire_finish_move<Full>();
+  }
+
+  // The largest squared displacement since the last list build, from a drift: whether the list must be
+  // rebuilt before the forces (NotFinite: a position is NaN or infinite, and the report says so).
+  Drift drifted_by(double max_d2) {
+    if (!(max_d2 < kNonFiniteDisplacement)) {  // stop before binning it
       report_.finite = false;
       return Drift::NotFinite;
     }
     return neighbors_.needs_rebuild(std::sqrt(max_d2), cell_) ? Drift::RebuildDue : Drift::Done;
   }
 
-  // The rest of the step, on the list in force: the pair loop and the second half kick. Full: the force
-  // evaluation records the report's contact quantities (compute_forces).
+  void move_cell(const CellMotion& next, Vec3& scale) {
+    const Vec3 Lnew = to_vec3(next.length);
+    scale = {Lnew.x / cell_.L.x, Lnew.y / cell_.L.y, Lnew.z / cell_.L.z};
+    cell_.L = Lnew;
+    cell_.rate = to_vec3(next.rate);
+  }
+
+  // The damped step's drift: cell dynamics (host scalars only), then the half kick + drift + remap.
+  Drift begin_step() {
+    const double dt = report_.dt;
+    Vec3 scale;
+    move_cell(advance_cell(config_.cell, cell_motion(), report_.stress, report_.affine_modulus, dt), scale);
+    return drifted_by(kick_drift(scale, dt));
+  }
+
+  // The rest of the damped step: the pair loop and the second half kick. Full: the force evaluation records
+  // the report's contact quantities (compute_forces).
   template <bool Full>
   void finish_step() {
     const double dt = report_.dt;
@@ -303,28 +317,46 @@ class EngineImpl final : public Engine {
     report_.time += dt;
   }
 
-  // One FIRE step (fire.hpp): the controller decides from the sums of the last evaluation, the cell and the
+  // A FIRE step (fire.hpp): the controller decides from the sums of the last evaluation, the cell and the
   // beads move, the forces are evaluated and measured. Frictional engines take a reset in two moves, each
   // followed by a force evaluation: the back pass (half a step back), then the step from rest, so that the
-  // tangential history sees every displacement the beads and the cell make.
-  template <bool Full>
-  void fire_step() {
-    double dt = report_.dt;
-    FireMove move = fire_decide(relaxation_.fire, fire_, fire_sums(), dt);
-    report_.dt = dt;
-    if constexpr (kFrictional) {
-      if (move.back > 0) {
-        const bool moved =
-            fire_move<false>(fire_back_move(move.back), fire_cell_back(config_.cell, cell_motion(), move.back),
-                             move.back);
-        if (!moved || !report_.finite) return;
-        move = fire_from_rest(fire_, fire_sums(), dt);
-      }
+  // tangential history sees every displacement the beads and the cell make. A move's forces take the
+  // tangential increments as the velocities times its step (fire_move_.dt, or .back for a back pass: the
+  // move's displacements).
+  Drift fire_begin_move() {
+    if (fire_reset_back_done_) {
+      fire_move_ = fire_from_rest(fire_, fire_sums(), report_.dt);
+      fire_back_pass_ = false;
+    } else {
+      double dt = report_.dt;
+      fire_move_ = fire_decide(relaxation_.fire, fire_, fire_sums(), dt);
+      report_.dt = dt;
+      fire_back_pass_ = kFrictional && fire_move_.back > 0;
     }
-    const CellMotion next = fire_cell_move(config_.cell, cell_motion(), contact_virial_, relaxation_.cell, move);
-    if (!fire_move<Full>(move, next, move.dt)) return;
+    Vec3 scale;
+    if (fire_back_pass_) {
+      const double back = fire_move_.back;
+      move_cell(fire_cell_back(config_.cell, cell_motion(), back), scale);
+      return drifted_by(fire_drift(scale, fire_back_move(back)));
+    }
+    move_cell(fire_cell_move(config_.cell, cell_motion(), contact_virial_, relaxation_.cell, fire_move_), scale);
+    return drifted_by(fire_drift(scale, fire_move_));
+  }
+
+  template <bool Full>
+  bool fire_finish_move() {
+    if (fire_back_pass_) {
+      compute_forces<false>(fire_move_.back);
+      fire_beads_ = fire_gather_measure();
+      fire_reset_back_done_ = true;
+      return false;
+    }
+    compute_forces<Full>(fire_move_.dt);
+    fire_beads_ = fire_gather_measure();
+    fire_reset_back_done_ = false;
     report_.step += 1;
-    report_.time += dt;
+    report_.time += report_.dt;
+    return true;
   }
 
   CellMotion cell_motion() const { return {to_array(cell_.L), to_array(cell_.rate)}; }
@@ -335,26 +367,6 @@ class EngineImpl final : public Engine {
     FireSums sums = fire_beads_;
     sums += fire_cell_sums(config_.cell, cell_motion(), contact_virial_, relaxation_.cell);
     return sums;
-  }
-
-  // The beads' part of `m` and the cell's move to `next`, then a force evaluation whose tangential increments
-  // are the velocities times `step` (m.dt, or m.back for a back move: the move's displacements); false when a
-  // position is not finite.
-  template <bool Full>
-  bool fire_move(const FireMove& m, const CellMotion& next, double step) {
-    const Vec3 Lnew = to_vec3(next.length);
-    const Vec3 scale = {Lnew.x / cell_.L.x, Lnew.y / cell_.L.y, Lnew.z / cell_.L.z};
-    cell_.L = Lnew;
-    cell_.rate = to_vec3(next.rate);
-    const double max_d2 = fire_drift(scale, m);
-    if (!(max_d2 < kNonFiniteDisplacement)) {
-      report_.finite = false;
-      return false;
-    }
-    if (neighbors_.needs_rebuild(std::sqrt(max_d2), cell_)) rebuild();
-    compute_forces<Full>(step);
-    fire_beads_ = fire_gather_measure();
-    return true;
   }
 
   double fire_drift(const Vec3& scale, const FireMove& m) {
@@ -611,6 +623,9 @@ class EngineImpl final : public Engine {
   Relaxation relaxation_;
   FireState fire_;       // active: the engine steps by FIRE
   FireSums fire_beads_;  // the beads' FIRE sums at the current forces
+  FireMove fire_move_;   // the FIRE move under way (fire_begin_move)
+  bool fire_back_pass_ = false;        // it is a reset's back pass
+  bool fire_reset_back_done_ = false;  // a reset's back pass is done: the step from rest is next
   StepSession<Space> session_{config_.launch};
   Cell cell_{};
   double contact_range_ = 0;
