@@ -70,12 +70,12 @@ class StepSession<Space, true> {
       } catch (...) {
         error = std::current_exception();
       }
-      job_ = Job{};
-      rendezvous_.meet();  // releases the team from serve()
+      board_.job = Job{};
+      board_.meet();  // releases the team from serve()
       leader_ = nullptr;
     };
     const int size = std::min(Space().concurrency(), Policy(1, 1).team_size_max(team, Kokkos::ParallelForTag()));
-    rendezvous_.size = size;
+    board_.size = size;
     Kokkos::parallel_for(label, Policy(1, size), team);
     Kokkos::fence();
     if (error) std::rethrow_exception(error);
@@ -85,10 +85,10 @@ class StepSession<Space, true> {
   // every member has run its share.
   template <class Run>
   void run_shares(int items, const Run& run) {
-    job_ = Job{&run_share<Run>, &run, items};
-    rendezvous_.meet();
-    share(*leader_, job_);
-    rendezvous_.meet();
+    board_.job = Job{&run_share<Run>, &run, items};
+    board_.meet();
+    share(*leader_, board_.job);
+    board_.meet();
   }
 
  private:
@@ -106,21 +106,23 @@ class StepSession<Space, true> {
 
   void serve(const Member& m) {
     for (;;) {
-      rendezvous_.meet();  // a job is posted
-      const Job j = job_;
+      board_.meet();  // a job is posted
+      const Job j = board_.job;
       if (j.run == nullptr) return;
       share(m, j);
-      rendezvous_.meet();  // the job is done
+      board_.meet();  // the job is done
     }
   }
 
-  // A barrier of the team's threads that spins: a member waits for the leader's host work between two jobs
-  // (microseconds), where Kokkos's team barrier soon backs off to sleeping and wakes late. After a long wait
-  // (a thread descheduled on a busy machine) it yields the core at every turn.
-  struct Rendezvous {
-    alignas(64) std::atomic<int> arrived{0};
-    alignas(64) std::atomic<unsigned> generation{0};
+  // The team's barrier and the posted job, in one cache line: a member waiting at the barrier finds the job
+  // in the line that releases it. The barrier spins, since a member waits out the leader's host work between
+  // two jobs (microseconds), where Kokkos's team barrier soon backs off to sleeping and wakes late. After a
+  // long wait (a thread descheduled on a busy machine) it yields the core at every turn.
+  struct alignas(64) Board {
+    std::atomic<int> arrived{0};
+    std::atomic<unsigned> generation{0};
     int size = 1;
+    Job job;
     void meet() {
       if (size == 1) return;
       const unsigned g = generation.load(std::memory_order_acquire);
@@ -137,8 +139,7 @@ class StepSession<Space, true> {
 
   StepLaunch launch_;
   const Member* leader_ = nullptr;
-  Job job_;
-  Rendezvous rendezvous_;
+  Board board_;
 };
 
 }  // namespace gs
