@@ -164,6 +164,14 @@ void count_copy(Kokkos::Tools::SpaceHandle, const char*, const void*, Kokkos::To
   ++g_copies;
 }
 
+bool sessions_form_teams(const std::string& backend) {
+  if (backend == "serial") return gs::StepSession<Kokkos::Serial>::forms_teams();
+#ifdef KOKKOS_ENABLE_OPENMP
+  if (backend == "openmp") return gs::StepSession<Kokkos::OpenMP>::forms_teams();
+#endif
+  return false;
+}
+
 TEST_P(EngineBackend, ThreeLaunchesAndNoCopiesPerStep) {
   namespace kt = Kokkos::Tools::Experimental;
   for (const auto launch : {gs::StepLaunch::PerKernel, gs::StepLaunch::Session})
@@ -189,7 +197,7 @@ TEST_P(EngineBackend, ThreeLaunchesAndNoCopiesPerStep) {
       kt::set_begin_parallel_scan_callback(nullptr);
       kt::set_begin_deep_copy_callback(nullptr);
       ASSERT_EQ(e->report().rebuilds, rebuilds) << "the crystal must stay put";
-      if (launch == gs::StepLaunch::PerKernel || GetParam() == "cuda")
+      if (launch == gs::StepLaunch::PerKernel || !sessions_form_teams(GetParam()))
         EXPECT_EQ(g_launches, 450u) << "mu " << mu << ": kick-drift, pair loop, gather + kick";
       else
         EXPECT_EQ(g_launches, 2u) << "mu " << mu << ": one session per advance";
@@ -223,6 +231,10 @@ void check_sessions() {
       for (int i = items; i < 1000; ++i) ASSERT_EQ(runs[i], 0);
       // contiguous shares: an item's share starts at or before it, and the shares' starts rise
       for (int i = 1; i < items; ++i) ASSERT_GE(owner[i], owner[i - 1]);
+      // one share per thread
+      if (items == 1000 && gs::StepSession<Space>::forms_teams())
+        EXPECT_EQ(owner[999], (Space().concurrency() - 1) * ((999 + Space().concurrency()) / Space().concurrency()))
+            << Space().concurrency() << " threads";
     }
     bool nested = false;
     session.run("test::nested", [&] { nested = true; });  // already in a session: runs in place
@@ -237,7 +249,8 @@ void check_sessions() {
                std::runtime_error);
   EXPECT_FALSE(session.active());
   int after = 0;
-  session.run("test::after", [&] { session.run_shares(100, [&](int b, int e) { Kokkos::atomic_add(&after, e - b); }); });
+  session.run("test::after",
+              [&] { session.run_shares(100, [&](int b, int e) { Kokkos::atomic_add(&after, e - b); }); });
   EXPECT_EQ(after, 100);
   gs::StepSession<Space> per_kernel(gs::StepLaunch::PerKernel);
   per_kernel.run("test::per_kernel", [&] { EXPECT_FALSE(per_kernel.active()); });

@@ -215,18 +215,22 @@ TEST_P(FireEngine, TriaxialLevelReachesItsThreeTargetStresses) {
   for (int a = 0; a < 3; ++a) EXPECT_NEAR(e->report().stress[a], sigma[a], 1e-6 * P);
 }
 
+// (in step sessions or launched per reduction: host_team.hpp)
 TEST_P(FireEngine, GivesTheSerialBits) {
   const std::array<double, 3> sigma{1e5, 1e5, 1e5};
+  for (const auto launch : {gs::StepLaunch::Session, gs::StepLaunch::PerKernel})
   for (const bool with_friction : {false, true}) {
-    auto run = [&](const std::string& backend) {
-      const EngineConfig c = config_for(backend, sigma, 2e-8);
+    auto run = [&](const std::string& backend, gs::StepLaunch l) {
+      EngineConfig c = config_for(backend, sigma, 2e-8);
+      c.launch = l;
       auto e = make_engine(gs::testing::squeezed_gas(120, 11), with_friction ? frictional(c) : c);
       e->set_relaxation(fire_for(120));
       e->advance(700);
       EXPECT_GT(e->fire_state().resets, 1) << "the run must cross resets";
+      EXPECT_GT(e->report().rebuilds, 1) << "the run must cross list builds";
       return e->state();
     };
-    const State a = run(GetParam()), b = run("serial");
+    const State a = run(GetParam(), launch), b = run("serial", gs::StepLaunch::PerKernel);
     ASSERT_EQ(a.particles.size(), b.particles.size());
     EXPECT_EQ(a.cell.length, b.cell.length);
     EXPECT_EQ(a.particles.angular_velocity, b.particles.angular_velocity) << "friction " << with_friction;

@@ -163,8 +163,9 @@ class EngineImpl final : public Engine {
   const StepReport& advance(std::int64_t n) override {
     std::int64_t k = 0;
     bool drifted = false;  // the move's drift is done: its forces are next
-    fire_reset_back_done_ = false;
+    fire_pass_ = FirePass::Step;
     while (k < n) {
+      reserve_partials();
       session_.run("grainstate::steps", [&] {
         for (;;) {
           if (!drifted) {
@@ -269,6 +270,18 @@ class EngineImpl final : public Engine {
     return perm;
   }
 
+  // The reductions' partial values sized for the moves up to the next list build: a session allocates and
+  // frees no View (host_team.hpp).
+  void reserve_partials() {
+    if constexpr (std::is_same<memory_space, Kokkos::HostSpace>::value) {
+      const int particle_items = (particles_.size() + kParticleChunk - 1) / kParticleChunk;
+      reserve_items(drift_partials_, particle_items);
+      reserve_items(kick_partials_, particle_items);
+      reserve_items(fire_partials_, particle_items);
+      reserve_items(pair_partials_, (neighbors_.slots + kChunk - 1) / kChunk);
+    }
+  }
+
   enum class Drift { Done, RebuildDue, NotFinite };
   Drift begin_move() { return fire_.active ? fire_begin_move() : begin_step(); }
   // true when the move ended a step
@@ -291,18 +304,19 @@ class EngineImpl final : public Engine {
     return neighbors_.needs_rebuild(std::sqrt(max_d2), cell_) ? Drift::RebuildDue : Drift::Done;
   }
 
-  void move_cell(const CellMotion& next, Vec3& scale) {
+  // The cell moves to `next`; returns the affine scale of the move.
+  Vec3 move_cell(const CellMotion& next) {
     const Vec3 Lnew = to_vec3(next.length);
-    scale = {Lnew.x / cell_.L.x, Lnew.y / cell_.L.y, Lnew.z / cell_.L.z};
+    const Vec3 scale = {Lnew.x / cell_.L.x, Lnew.y / cell_.L.y, Lnew.z / cell_.L.z};
     cell_.L = Lnew;
     cell_.rate = to_vec3(next.rate);
+    return scale;
   }
 
   // The damped step's drift: cell dynamics (host scalars only), then the half kick + drift + remap.
   Drift begin_step() {
     const double dt = report_.dt;
-    Vec3 scale;
-    move_cell(advance_cell(config_.cell, cell_motion(), report_.stress, report_.affine_modulus, dt), scale);
+    const Vec3 scale = move_cell(advance_cell(config_.cell, cell_motion(), report_.stress, report_.affine_modulus, dt));
     return drifted_by(kick_drift(scale, dt));
   }
 
@@ -324,36 +338,34 @@ class EngineImpl final : public Engine {
   // tangential increments as the velocities times its step (fire_move_.dt, or .back for a back pass: the
   // move's displacements).
   Drift fire_begin_move() {
-    if (fire_reset_back_done_) {
+    if (fire_pass_ == FirePass::Back) {
       fire_move_ = fire_from_rest(fire_, fire_sums(), report_.dt);
-      fire_back_pass_ = false;
+      fire_pass_ = FirePass::FromRest;
     } else {
       double dt = report_.dt;
       fire_move_ = fire_decide(relaxation_.fire, fire_, fire_sums(), dt);
       report_.dt = dt;
-      fire_back_pass_ = kFrictional && fire_move_.back > 0;
+      fire_pass_ = kFrictional && fire_move_.back > 0 ? FirePass::Back : FirePass::Step;
     }
-    Vec3 scale;
-    if (fire_back_pass_) {
+    if (fire_pass_ == FirePass::Back) {
       const double back = fire_move_.back;
-      move_cell(fire_cell_back(config_.cell, cell_motion(), back), scale);
+      const Vec3 scale = move_cell(fire_cell_back(config_.cell, cell_motion(), back));
       return drifted_by(fire_drift(scale, fire_back_move(back)));
     }
-    move_cell(fire_cell_move(config_.cell, cell_motion(), contact_virial_, relaxation_.cell, fire_move_), scale);
+    const Vec3 scale =
+        move_cell(fire_cell_move(config_.cell, cell_motion(), contact_virial_, relaxation_.cell, fire_move_));
     return drifted_by(fire_drift(scale, fire_move_));
   }
 
   template <bool Full>
   bool fire_finish_move() {
-    if (fire_back_pass_) {
+    if (fire_pass_ == FirePass::Back) {
       compute_forces<false>(fire_move_.back);
       fire_beads_ = fire_gather_measure();
-      fire_reset_back_done_ = true;
       return false;
     }
     compute_forces<Full>(fire_move_.dt);
     fire_beads_ = fire_gather_measure();
-    fire_reset_back_done_ = false;
     report_.step += 1;
     report_.time += report_.dt;
     return true;
@@ -399,7 +411,7 @@ class EngineImpl final : public Engine {
     const int n = particles_.size();
     using Pass = Chunked<Measure, FireStats, kParticleChunk>;
     reduce_items(session_, "grainstate::fire::measure", Pass::work_items(n), Pass{fire_measure(), n}, stats,
-                        fire_partials_);
+                 fire_partials_);
     return bead_sums(stats);
   }
 
@@ -431,8 +443,8 @@ class EngineImpl final : public Engine {
     if constexpr (kScatter) {
       using Pass = Chunked<Fused<Drift, ClearSums<VRows, kFrictional>, double>, double, kParticleChunk>;
       reduce_items(session_, name, Pass::work_items(n),
-                          Pass{{drift, {rows_of<3>(particles_.f), rows_of<3>(particles_.torque)}}, n}, max_d2,
-                          drift_partials_);
+                   Pass{{drift, {rows_of<3>(particles_.f), rows_of<3>(particles_.torque)}}, n}, max_d2,
+                   drift_partials_);
     } else {
       using Pass = Chunked<Drift, double, kParticleChunk>;
       reduce_items(session_, name, Pass::work_items(n), Pass{drift, n}, max_d2, drift_partials_);
@@ -454,11 +466,11 @@ class EngineImpl final : public Engine {
       const int slots = neighbors_.slots;
       using Kernel = PairForces<Law, PRows, VRows, Scalars, IntView, HistoryColumns, Sink, Full, kChunk>;
       reduce_items(session_, kFrictional ? "grainstate::contacts::hertz_mindlin" : "grainstate::contacts::hertz",
-                          (slots + kChunk - 1) / kChunk,
-                          Kernel{law_, cell_, rows_of<4>(particles_.x), rows_of<4>(particles_.v),
-                                 rows_of<3>(particles_.omega), particles_.radius, particles_.mass, neighbors_.owner,
-                                 neighbors_.neighbors, columns_of(history_), sink(), step, slots},
-                          stats, pair_partials_);
+                   (slots + kChunk - 1) / kChunk,
+                   Kernel{law_, cell_, rows_of<4>(particles_.x), rows_of<4>(particles_.v),
+                          rows_of<3>(particles_.omega), particles_.radius, particles_.mass, neighbors_.owner,
+                          neighbors_.neighbors, columns_of(history_), sink(), step, slots},
+                   stats, pair_partials_);
       if constexpr (kFrictional) record_friction<Full>(stats);
     }
     for (int k = 0; k < 6; ++k) contact_virial_[k] = stats.sum[kSxx + k];
@@ -501,16 +513,16 @@ class EngineImpl final : public Engine {
       using Finish = ScaleCouples<VRows, Scalars, kFrictional>;
       using Pass = Chunked<Fused<Finish, Then, Stats>, Stats, kParticleChunk>;
       reduce_items(session_, name, Pass::work_items(n), Pass{{Finish{torque, particles_.radius}, then}, n}, stats,
-                          partials);
+                   partials);
     } else {
       using Gather = GatherForces<VRows, Scalars, IntView, OutputRows, kFrictional>;
       using Pass = Chunked<Fused<Gather, Then, Stats>, Stats, kParticleChunk>;
       reduce_items(session_, name, Pass::work_items(n),
-                          Pass{{Gather{f, torque, particles_.radius, neighbors_.offsets, neighbors_.in_offsets,
-                                       neighbors_.in_slots, rows_of(output_)},
-                                then},
-                               n},
-                          stats, partials);
+                   Pass{{Gather{f, torque, particles_.radius, neighbors_.offsets, neighbors_.in_offsets,
+                                neighbors_.in_slots, rows_of(output_)},
+                         then},
+                        n},
+                   stats, partials);
     }
   }
 
@@ -623,9 +635,11 @@ class EngineImpl final : public Engine {
   Relaxation relaxation_;
   FireState fire_;       // active: the engine steps by FIRE
   FireSums fire_beads_;  // the beads' FIRE sums at the current forces
-  FireMove fire_move_;   // the FIRE move under way (fire_begin_move)
-  bool fire_back_pass_ = false;        // it is a reset's back pass
-  bool fire_reset_back_done_ = false;  // a reset's back pass is done: the step from rest is next
+  // the FIRE move under way (fire_begin_move): a whole step, or a frictional reset's back pass or the step
+  // from rest after it
+  enum class FirePass { Step, Back, FromRest };
+  FireMove fire_move_;
+  FirePass fire_pass_ = FirePass::Step;
   StepSession<Space> session_{config_.launch};
   Cell cell_{};
   double contact_range_ = 0;

@@ -1,19 +1,20 @@
 #pragma once
 // Step sessions: many reductions in one launch of a host backend.
 //
-// A Kokkos launch on a host backend forks and joins its threads; on two threads that costs about twenty times
-// a team barrier (docs/performance.md, "Launches on host backends"), and a small sample's time step is only
-// a few launches of a few microseconds each. A session is one launch of a team of the host threads. Its
+// A Kokkos launch on a host backend forks and joins its threads, which costs microseconds (docs/performance.md,
+// "Launches on host backends"), and a small sample's time step is only three reductions of a few microseconds
+// of work each. A session is one launch of a team of every host thread. Its
 // first thread, the leader, runs the caller's code; every reduction that code reaches (reduce_items) is
 // posted to the team: each thread takes its contiguous share of the work items and writes every item's value
 // into the caller's partial values, the team meets at a barrier, and the leader adds the values in item
 // order, as after a launch of its own. The items, their values and the order of the sums are those of a
 // launch per reduction, so a session gives the same bits.
 //
-// Inside a session only reductions may be parallel: Kokkos 3.4 refuses a nested parallel_reduce or scan,
-// so code that builds a list (or anything else that launches) runs between sessions. An exception thrown
-// in the leader's code ends the session and is rethrown by run(). Device spaces have no sessions: run()
-// calls the code, whose reductions launch as usual.
+// Inside a session the leader's code may post reductions and do host arithmetic, nothing else: Kokkos 3.4
+// refuses a nested parallel_reduce or scan, and Kokkos 4 and later a fence (which freeing a View does). So
+// code that builds a list, allocates or frees runs between sessions. An exception thrown
+// in the leader's code ends the session and is rethrown by run(). Device spaces have no sessions, nor has a
+// host backend whose teams cannot hold every thread: run() calls the code, whose reductions launch as usual.
 #include <algorithm>
 #include <atomic>
 #include <exception>
@@ -30,6 +31,7 @@ class StepSession {
  public:
   explicit StepSession(StepLaunch) {}
   bool active() const { return false; }
+  static bool forms_teams() { return false; }
   template <class Body>
   void run(const char*, Body&& body) {
     body();
@@ -55,6 +57,12 @@ class StepSession<Space, true> {
   // True while the leader runs a session's code: reductions are then posted to its team.
   bool active() const { return leader_ != nullptr; }
 
+  // Whether run() forms a team: the backend's teams can hold every host thread.
+  static bool forms_teams() {
+    const auto probe = [](const Member&) {};
+    return Policy(1, 1).team_size_max(probe, Kokkos::ParallelForTag()) >= Space().concurrency();
+  }
+
   template <class Body>
   void run(const char* label, Body&& body) {
     if (launch_ == StepLaunch::PerKernel || active()) {
@@ -62,27 +70,38 @@ class StepSession<Space, true> {
       return;
     }
     std::exception_ptr error;
+    const int threads = Space().concurrency();
     const auto team = [&](const Member& m) {
-      if (m.team_rank() != 0) return serve(m);
-      leader_ = &m;
+      // a team smaller than asked for (the launch runs inside another parallel region): no posting
+      const bool posting = m.team_size() == threads;
+      if (m.team_rank() != 0) {
+        if (posting) serve(m);
+        return;
+      }
+      if (posting) leader_ = &m;
       try {
         body();
       } catch (...) {
         error = std::current_exception();
       }
+      if (!posting) return;
       board_.job = Job{};
       board_.meet();  // releases the team from serve()
       leader_ = nullptr;
     };
-    const int size = std::min(Space().concurrency(), Policy(1, 1).team_size_max(team, Kokkos::ParallelForTag()));
-    board_.size = size;
-    Kokkos::parallel_for(label, Policy(1, size), team);
+    // a team of every host thread, where the backend allows one that large; else a launch per reduction
+    if (!forms_teams()) {
+      body();
+      return;
+    }
+    board_.size = threads;
+    Kokkos::parallel_for(label, Policy(1, threads), team);
     Kokkos::fence();
     if (error) std::rethrow_exception(error);
   }
 
   // The leader posts run(begin, end) over [0, items), dealt out to the team in contiguous shares. Returns when
-  // every member has run its share.
+  // every member has run its share. run must not throw (the kernels' functors do not).
   template <class Run>
   void run_shares(int items, const Run& run) {
     board_.job = Job{&run_share<Run>, &run, items};

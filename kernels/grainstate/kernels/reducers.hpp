@@ -2,6 +2,7 @@
 // One reduction pass that sums some scalars and takes the maximum of others, so a kernel that
 // already touches every pair (or particle) returns all the controller needs in a single launch.
 #include <cfloat>
+#include <stdexcept>
 #include <type_traits>
 
 #include "grainstate/kernels/compat.hpp"
@@ -85,7 +86,7 @@ struct Chunked {
 // launch (each thread finds their rows in its own cache and takes no lock to claim them; docs/performance.md):
 // by the session's team while `session` is active (host_team.hpp), else by a statically scheduled
 // parallel_for. Devices: parallel_reduce.
-// partial is the caller's scratch, grown here without initialisation when too short.
+// partial is the caller's scratch, grown here when too short outside a session (reserve_items).
 template <class Value>
 struct PartialValues {
   Kokkos::View<Value*, Kokkos::HostSpace> partial;
@@ -99,15 +100,26 @@ Kokkos::Max<double> device_reducer(double& v, Space) {
   return Kokkos::Max<double>(v);
 }
 
+// Grows the scratch to hold `items` values, without initialisation. Never inside a step session: freeing the
+// old View fences, which Kokkos 4 and later refuse inside a launch (host_team.hpp).
+template <class Value>
+void reserve_items(PartialValues<Value>& scratch, int items) {
+  if (scratch.partial.extent(0) < static_cast<std::size_t>(items))
+    scratch.partial = Kokkos::View<Value*, Kokkos::HostSpace>(
+        Kokkos::view_alloc(Kokkos::WithoutInitializing, "grainstate::partial_values"), items + items / 4 + 16);
+}
+
 template <class Space, class F, class Value>
 void reduce_items(StepSession<Space>& session, const char* label, int items, const F& f, Value& result,
                   PartialValues<Value>& scratch) {
   using memory_space = typename Space::memory_space;
   if constexpr (std::is_same<memory_space, Kokkos::HostSpace>::value) {
-    if (scratch.partial.extent(0) < static_cast<std::size_t>(items))
-      scratch.partial = Kokkos::View<Value*, Kokkos::HostSpace>(
-          Kokkos::view_alloc(Kokkos::WithoutInitializing, "grainstate::partial_values"), items + items / 4 + 16);
-    const auto partial = scratch.partial;
+    if (scratch.partial.extent(0) < static_cast<std::size_t>(items)) {
+      if (session.active())
+        throw std::logic_error("grainstate: a reduction's partial values must be sized before a step session");
+      reserve_items(scratch, items);
+    }
+    const auto& partial = scratch.partial;
     const auto values = [&](int begin, int end) {
       for (int c = begin; c < end; ++c) {
         Value v;
