@@ -8,6 +8,9 @@
 #include <cmath>
 #include <stdexcept>
 #include <vector>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "grainstate/analysis/measurements.hpp"
 #include "grainstate/kernels/engine.hpp"
@@ -254,6 +257,17 @@ void check_sessions() {
   EXPECT_EQ(after, 100);
   gs::StepSession<Space> per_kernel(gs::StepLaunch::PerKernel);
   per_kernel.run("test::per_kernel", [&] { EXPECT_FALSE(per_kernel.active()); });
+#ifdef _OPENMP
+  // inside another parallel region: in place, reductions launched each (here: on one thread)
+  bool in_place = false, region = false;
+#pragma omp parallel num_threads(2)
+#pragma omp single
+  {
+    region = omp_in_parallel() != 0;
+    session.run("test::in_region", [&] { in_place = !session.active(); });
+  }
+  if (region) EXPECT_TRUE(in_place);
+#endif
 }
 
 TEST(StepSession, SerialDealsOutEveryItemOnceAndRethrows) { check_sessions<Kokkos::Serial>(); }

@@ -14,12 +14,18 @@
 // refuses a nested parallel_reduce or scan, and Kokkos 4 and later a fence (which freeing a View does). So
 // code that builds a list, allocates or frees runs between sessions. An exception thrown
 // in the leader's code ends the session and is rethrown by run(). Device spaces have no sessions, nor has a
-// host backend whose teams cannot hold every thread: run() calls the code, whose reductions launch as usual.
+// host backend whose teams cannot hold every thread, nor a run() inside another parallel region: run() then
+// calls the code, whose reductions launch as usual.
 #include <algorithm>
 #include <atomic>
 #include <exception>
+#include <stdexcept>
+#include <string>
 #include <thread>
 #include <type_traits>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "grainstate/kernels/compat.hpp"
 #include "grainstate/kernels/step_launch.hpp"
@@ -63,37 +69,44 @@ class StepSession<Space, true> {
     return Policy(1, 1).team_size_max(probe, Kokkos::ParallelForTag()) >= Space().concurrency();
   }
 
+  static bool in_parallel_region() {
+#ifdef _OPENMP
+    return omp_in_parallel() != 0;
+#else
+    return false;
+#endif
+  }
+
+  // Runs body as a session's leader. In place, its reductions launched each, when sessions are off, when a
+  // session is active already, when the backend's teams cannot hold every host thread, and inside another
+  // parallel region (where Kokkos runs a launch on one thread, or refuses it).
   template <class Body>
   void run(const char* label, Body&& body) {
-    if (launch_ == StepLaunch::PerKernel || active()) {
+    if (launch_ == StepLaunch::PerKernel || active() || !forms_teams() || in_parallel_region()) {
       body();
       return;
     }
     std::exception_ptr error;
     const int threads = Space().concurrency();
     const auto team = [&](const Member& m) {
-      // a team smaller than asked for (the launch runs inside another parallel region): no posting
-      const bool posting = m.team_size() == threads;
-      if (m.team_rank() != 0) {
-        if (posting) serve(m);
+      if (m.team_size() != threads) {  // no member may wait for a thread the team lacks
+        if (m.team_rank() == 0)
+          error = std::make_exception_ptr(std::logic_error("grainstate: a step session's team holds " +
+                                                           std::to_string(m.team_size()) + " of " +
+                                                           std::to_string(threads) + " threads"));
         return;
       }
-      if (posting) leader_ = &m;
+      if (m.team_rank() != 0) return serve(m);
+      leader_ = &m;
       try {
         body();
       } catch (...) {
         error = std::current_exception();
       }
-      if (!posting) return;
       board_.job = Job{};
       board_.meet();  // releases the team from serve()
       leader_ = nullptr;
     };
-    // a team of every host thread, where the backend allows one that large; else a launch per reduction
-    if (!forms_teams()) {
-      body();
-      return;
-    }
     board_.size = threads;
     Kokkos::parallel_for(label, Policy(1, threads), team);
     Kokkos::fence();
