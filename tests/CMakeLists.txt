@@ -61,5 +61,5 @@ ${GS_LMP_DEFINE}
 target_include_directories(grainstate_tests PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
 add_dependencies(grainstate_tests grainstate)
 # The backend-invariance checks again with a single OpenMP thread (the discovered tests use two).
-add_test(NAME BackendInvariance.OneThread COMMAND grainstate_tests --gtest_filter=*MatchesSerialToRoundOff*:*TrajectoryIsBitwiseTheSerialOne*:*FireEngine*GivesTheSerialBits*)
+add_test(NAME BackendInvariance.OneThread COMMAND grainstate_tests --gtest_filter=*MatchesSerialToRoundOff*:*TrajectoryIsBitwiseTheSerialOne*:*FireEngine*GivesTheSerialBits*:*FireEngine*ListBuildsInsideResets*)
 set_tests_properties(BackendInvariance.OneThread PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=1")

@@ -241,6 +241,31 @@ TEST_P(FireEngine, GivesTheSerialBits) {
   }
 }
 
+// A skin so thin that the list is built at almost every move: builds fall due in resets' back passes too,
+// and each ends a step session between the back pass's drift and its forces, or between the two moves.
+TEST_P(FireEngine, ListBuildsInsideResetsGiveTheSerialBits) {
+  const std::array<double, 3> sigma{1e5, 1e5, 1e5};
+  auto run = [&](const std::string& backend, gs::StepLaunch l) {
+    EngineConfig c = frictional(config_for(backend, sigma, 2e-8));
+    c.skin = 0.002 * kDiameter;
+    c.launch = l;
+    auto e = make_engine(gs::testing::squeezed_gas(120, 11), c);
+    e->set_relaxation(fire_for(120));
+    const int rebuilds = e->report().rebuilds;
+    e->advance(300);
+    EXPECT_GT(e->fire_state().resets, 3) << "the run must cross resets";
+    EXPECT_GT(e->report().rebuilds - rebuilds, 200) << "a build at most moves";
+    return e->state();
+  };
+  const State a = run(GetParam(), gs::StepLaunch::Session), b = run("serial", gs::StepLaunch::PerKernel);
+  EXPECT_EQ(a.cell.length, b.cell.length);
+  EXPECT_EQ(a.particles.angular_velocity, b.particles.angular_velocity);
+  for (std::size_t i = 0; i < a.particles.size(); ++i) {
+    EXPECT_EQ(a.particles.position[i], b.particles.position[i]) << i;
+    EXPECT_EQ(a.particles.velocity[i], b.particles.velocity[i]) << i;
+  }
+}
+
 TEST_P(FireEngine, RestartFromACheckpointFileContinuesBitForBit) {
   const std::array<double, 3> sigma{1e5, 1e5, 1e5};
   for (const bool with_friction : {false, true}) {
