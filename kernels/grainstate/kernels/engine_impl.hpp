@@ -274,11 +274,11 @@ class EngineImpl final : public Engine {
   // frees no View (host_team.hpp).
   void reserve_partials() {
     if constexpr (std::is_same<memory_space, Kokkos::HostSpace>::value) {
-      const int particle_items = (particles_.size() + kParticleChunk - 1) / kParticleChunk;
+      const int particle_items = chunk_count(particles_.size(), kParticleChunk);  // Chunked::work_items
       reserve_items(drift_partials_, particle_items);
       reserve_items(kick_partials_, particle_items);
       reserve_items(fire_partials_, particle_items);
-      reserve_items(pair_partials_, (neighbors_.slots + kChunk - 1) / kChunk);
+      reserve_items(pair_partials_, chunk_count(neighbors_.slots, kChunk));
     }
   }
 
@@ -466,7 +466,7 @@ class EngineImpl final : public Engine {
       const int slots = neighbors_.slots;
       using Kernel = PairForces<Law, PRows, VRows, Scalars, IntView, HistoryColumns, Sink, Full, kChunk>;
       reduce_items(session_, kFrictional ? "grainstate::contacts::hertz_mindlin" : "grainstate::contacts::hertz",
-                   (slots + kChunk - 1) / kChunk,
+                   chunk_count(slots, kChunk),
                    Kernel{law_, cell_, rows_of<4>(particles_.x), rows_of<4>(particles_.v),
                           rows_of<3>(particles_.omega), particles_.radius, particles_.mass, neighbors_.owner,
                           neighbors_.neighbors, columns_of(history_), sink(), step, slots},

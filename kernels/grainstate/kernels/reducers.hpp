@@ -64,11 +64,14 @@ KOKKOS_INLINE_FUNCTION void join_private(SumMax<NS, NM>& d, const SumMax<NS, NM>
   for (int k = 0; k < NM; ++k) d.max[k] = d.max[k] < s.max[k] ? s.max[k] : d.max[k];
 }
 
+// The work items of `n` indices in chunks of `chunk` (the last one shorter).
+inline int chunk_count(int n, int chunk) { return (n + chunk - 1) / chunk; }
+
 template <class F, class Value, int Chunk>
 struct Chunked {
   F f;
   int n;
-  static int work_items(int n) { return (n + Chunk - 1) / Chunk; }
+  static int work_items(int n) { return chunk_count(n, Chunk); }
   KOKKOS_INLINE_FUNCTION void operator()(int chunk, Value& acc) const {
     Value local;
     reset_private(local);
