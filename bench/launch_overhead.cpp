@@ -26,6 +26,7 @@ double microseconds_per_reduction(gs::StepLaunch launch, long reductions) {
   gs::StepSession<Space> session(launch);
   gs::PartialValues<double> partials;
   const int items = Space().concurrency();
+  gs::reserve_items(partials, items);  // a session allocates nothing (host_team.hpp)
   double best = 1e300, sink = 0;
   for (int repeat = 0; repeat < 3; ++repeat) {
     const auto t0 = std::chrono::steady_clock::now();
