@@ -28,8 +28,7 @@ void finish_stage(run::RunContext& ctx, const StageParams& stage, std::size_t k,
   sj["steps"] = sr.steps;
   sj["equilibrium"] = sr.equilibrium;
   sj["wall_seconds"] = sr.wall_seconds;
-  const bool measured = std::visit([](const auto& p) { return decltype(run::stage_of(p))::measured; }, stage.params);
-  if (!stage.save_state && !measured) return;
+  if (!stage.save_state && !run::traits_of(stage).measured) return;
   const Snapshot snap = ctx.engine->snapshot();
   const auto m = ctx.measure(snap);
   const auto mj = measurements_json(m);
@@ -46,8 +45,10 @@ void finish_stage(run::RunContext& ctx, const StageParams& stage, std::size_t k,
 StageResult run_stage(run::RunContext& ctx, std::size_t k, bool resumed, nlohmann::json& sj) {
   const auto& stage = ctx.scene.stages[k];
   const auto t_stage = run::Clock::now();
-  ctx.engine->set_material(ctx.material);
-  ctx.engine->set_skin(ctx.config.skin);
+  if (!run::traits_of(stage).builds_engine) {  // the material and skin in force, on the engine the stage steps
+    ctx.engine->set_material(ctx.material);
+    ctx.engine->set_skin(ctx.config.skin);
+  }
   StageResult sr;
   sr.name = stage.name;
   sj = {{"name", stage.name}, {"type", kind_name(stage.kind())}};

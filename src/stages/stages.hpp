@@ -5,9 +5,13 @@
 //   run(ctx, s, entry)  the stage on ctx's engine, from its start or (s.resumed) from the checkpoint; its own
 //                       keys of the summary's stage entry go into `entry`;
 //   end_text(reached)   the words of the progress line at its end;
-//   measured            whether its summary entry carries the measurements of its final state.
+//   measured            whether its summary entry carries the measurements of its final state;
+//   builds_engine       whether it runs on an engine it builds from ctx's configuration (resumed: on the
+//                       checkpoint's, which it built), so that the live engine's material and skin are not the
+//                       run's to set before it.
 // stage_of(params) gives the type of a stage's kind.
 #include <cstdint>
+#include <variant>
 #include <nlohmann/json.hpp>
 
 #include "grainstate/analysis/elasticity.hpp"
@@ -40,6 +44,7 @@ class CompressStage {
   StageOutcome run(RunContext& ctx, const StageRun& s, nlohmann::json& entry) const;
   static const char* end_text(bool reached);
   static constexpr bool measured = true;
+  static constexpr bool builds_engine = false;
 
  private:
   const CompressParams& p_;
@@ -53,6 +58,7 @@ class TriaxialStage {
   StageOutcome run(RunContext& ctx, const StageRun& s, nlohmann::json& entry) const;
   static const char* end_text(bool reached);
   static constexpr bool measured = true;
+  static constexpr bool builds_engine = false;
 
  private:
   const TriaxialParams& p_;
@@ -66,6 +72,7 @@ class DilateStage {
   StageOutcome run(RunContext& ctx, const StageRun& s, nlohmann::json& entry) const;
   static const char* end_text(bool reached);
   static constexpr bool measured = false;
+  static constexpr bool builds_engine = true;
 
  private:
   const DilateParams& p_;
@@ -79,6 +86,7 @@ class ShakeStage {
   StageOutcome run(RunContext& ctx, const StageRun& s, nlohmann::json& entry) const;
   static const char* end_text(bool reached);
   static constexpr bool measured = false;
+  static constexpr bool builds_engine = true;
 
  private:
   const ShakeParams& p_;
@@ -88,6 +96,19 @@ inline CompressStage stage_of(const CompressParams& p) { return CompressStage(p)
 inline TriaxialStage stage_of(const TriaxialParams& p) { return TriaxialStage(p); }
 inline DilateStage stage_of(const DilateParams& p) { return DilateStage(p); }
 inline ShakeStage stage_of(const ShakeParams& p) { return ShakeStage(p); }
+
+// The static members of a stage's type.
+struct StageTraits {
+  bool measured, builds_engine;
+};
+inline StageTraits traits_of(const StageParams& stage) {
+  return std::visit(
+      [](const auto& p) {
+        using Stage = decltype(stage_of(p));
+        return StageTraits{Stage::measured, Stage::builds_engine};
+      },
+      stage.params);
+}
 
 // The words of a stage that ran out of max_steps.
 extern const char* const kBudgetExhausted;
