@@ -71,6 +71,7 @@ struct RunArgs {
   std::vector<std::string> overrides;
   bool quiet = false, overwrite = false;
   std::int64_t stop_after = -1;
+  bool fastest_threads = false;  // no thread count given: the engine picks how many of them step
 };
 CLI::App* add_run(CLI::App& app, RunArgs& a, int& threads) {
   auto* run = app.add_subcommand("run", "run a scene file");
@@ -80,8 +81,8 @@ CLI::App* add_run(CLI::App& app, RunArgs& a, int& threads) {
   run->add_option("--backend", a.backend, "serial | openmp | cuda | default (overrides numerics.backend)");
   run->add_flag("--quiet,-q", a.quiet, "no progress lines");
   run->add_option("--threads", threads,
-                  "host threads for the OpenMP backend (default: OMP_NUM_THREADS, else one for a gas of fewer than "
-                  "3000 beads and every usable CPU otherwise)");
+                  "host threads for the OpenMP backend (default: OMP_NUM_THREADS, else every usable CPU, of which "
+                  "the steps use as many as run them fastest, measured as the run goes)");
   run->add_option("--resume", a.resume,
                   "continue an interrupted run of the same scene from its checkpoint (DIR/checkpoint.h5), bit for bit "
                   "on the same backend and thread count");
@@ -178,6 +179,7 @@ int run_command(const RunArgs& a, const gs::Scene& scene) {
   opt.resume = a.resume;
   opt.overwrite = a.overwrite;
   opt.stop_after = a.stop_after;
+  opt.threads = a.fastest_threads ? gs::StepThreads::Fastest : gs::StepThreads::All;
   const auto res = gs::run_scene(scene, opt);
   fmt::print("{}: phi {:.4f}  z* {:.3f}  x0 {:.2f} %  P {:.4g} Pa  equilibrium {}  steps {}  {:.1f} s\n",
              scene.name, res.measurements.solid_fraction, res.measurements.backbone.z_star,
@@ -296,12 +298,14 @@ int export_command(const ExportArgs& a) {
 // OpenMP thread binding (set before Kokkos starts; OMP_PROC_BIND or OMP_PLACES already in the environment, e.g.
 // a campaign slot's own cores, are kept). A process with a thread per CPU it may use binds them one per core
 // (spread); one with fewer threads is left unbound, since binding would put the first thread of every such
-// process (one-thread runs side by side, MPI ranks of a campaign) on the same CPU.
-void choose_thread_binding(int threads) {
+// process (one-thread runs side by side, MPI ranks of a campaign) on the same CPU. So is a run whose steps
+// pick their number of threads (`fastest`): its first thread steps alone when that is fastest, on whichever
+// core is free.
+void choose_thread_binding(int threads, bool fastest) {
   const int cpus = static_cast<int>(gs::campaign::usable_cpus().size());
   const char* env = std::getenv("OMP_NUM_THREADS");
   const int n = threads > 0 ? threads : (env && std::atoi(env) > 0 ? std::atoi(env) : cpus);
-  if (n >= cpus) {
+  if (n >= cpus && !fastest) {
     setenv("OMP_PROC_BIND", "spread", 0);
     setenv("OMP_PLACES", "threads", 0);
   } else {
@@ -309,22 +313,19 @@ void choose_thread_binding(int threads) {
   }
 }
 
-// The threads of a `run` given neither --threads nor OMP_NUM_THREADS: one for a gas of fewer than
-// kOneThreadBelow beads: on the 2-core machine of docs/performance.md two threads were no faster below 1000
-// beads and 1.3x faster at 2000 when idle, but stall at every launch when the other core is busy; otherwise
-// 0 (every usable CPU). A scene seeded from a state file keeps every CPU.
-constexpr int kOneThreadBelow = 3000;
-int default_run_threads(const gs::Scene& s) {
+// Whether the user gave a thread count (--threads, or OMP_NUM_THREADS).
+bool thread_count_given(int threads) {
   const char* env = std::getenv("OMP_NUM_THREADS");
-  if (env && std::atoi(env) > 0) return 0;
-  return s.sample.from.empty() && s.sample.particles < kOneThreadBelow ? 1 : 0;
+  return threads > 0 || (env && std::atoi(env) > 0);
 }
 
 // Kokkos takes its own arguments; we pass only the thread count. Kokkos starts every backend it was built
 // with: a CUDA build needs a usable GPU even for --backend serial. False (and a message) when it cannot start.
-// `kargs` holds the arguments given to Kokkos for as long as it runs.
-bool start_kokkos(std::optional<Kokkos::ScopeGuard>& kokkos, std::vector<std::string>& kargs, int threads) {
-  choose_thread_binding(threads);
+// `kargs` holds the arguments given to Kokkos for as long as it runs; `fastest`: the threads of a run whose
+// steps pick their number.
+bool start_kokkos(std::optional<Kokkos::ScopeGuard>& kokkos, std::vector<std::string>& kargs, int threads,
+                  bool fastest) {
+  choose_thread_binding(threads, fastest);
   if (threads > 0) kargs.push_back(kokkos_threads_flag(threads));
   std::vector<char*> kargv;
   for (auto& s : kargs) kargv.push_back(s.data());
@@ -346,8 +347,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   int threads = 0;
   app.add_option("--threads", threads,
-                 "host threads for the OpenMP backend (default: OMP_NUM_THREADS, else every usable CPU; run: one for a "
-                 "gas of fewer than 3000 beads)");
+                 "host threads for the OpenMP backend (default: OMP_NUM_THREADS, else every usable CPU; run: the steps "
+                 "use as many of them as run them fastest)");
   RunArgs run_args;
   AnalyzeArgs analyze_args;
   ModuliArgs moduli_args;
@@ -372,9 +373,9 @@ int main(int argc, char** argv) {
     std::optional<gs::Scene> scene;
     if (*run) {
       scene = read_run_scene(run_args);
-      if (threads == 0) threads = default_run_threads(*scene);
+      run_args.fastest_threads = !thread_count_given(threads);
     }
-    if (!start_kokkos(kokkos, kargs, threads)) return 1;
+    if (!start_kokkos(kokkos, kargs, threads, *run && run_args.fastest_threads)) return 1;
     if (*backends) {
       for (const auto& b : gs::available_backends()) std::cout << b << "\n";
       std::cout << gs::build_features().summary() << "\n";  // the CPU and the host fast path's choices

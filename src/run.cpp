@@ -78,6 +78,12 @@ nlohmann::json summary_json(const run::RunContext& ctx, const RunResult& result,
   j["kappa"] = contact::stiffness_number(scene.material, ctx.target);
   j["backend"] = engine.backend();
   j["concurrency"] = engine.concurrency();
+  // steps this process ran on each number of host threads (step sessions; "0": outside them)
+  nlohmann::json by_threads = nlohmann::json::object();
+  const auto steps_by_threads = ctx.steps_by_threads();
+  for (std::size_t t = 0; t < steps_by_threads.size(); ++t)
+    if (steps_by_threads[t] > 0) by_threads[std::to_string(t)] = steps_by_threads[t];
+  j["steps_by_threads"] = by_threads;
   j["neighbor_rebuilds"] = r.rebuilds;
   j["neighbor_seconds"] = engine.neighbor_seconds();
   j["device_bytes"] = engine.device_bytes();

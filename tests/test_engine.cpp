@@ -14,6 +14,7 @@
 
 #include "grainstate/analysis/measurements.hpp"
 #include "grainstate/kernels/engine.hpp"
+#include "grainstate/kernels/thread_choice.hpp"
 #include "grainstate/kernels/host_team.hpp"
 #include "grainstate/run.hpp"
 #include "grainstate/scene.hpp"
@@ -159,7 +160,7 @@ namespace {
 // GPU readiness: the time loop launches a fixed number of kernels per step and copies nothing between
 // host and device (the three reductions return their few scalars; no deep_copy). Counted with the Kokkos
 // Tools callbacks on a crystal at rest (no list rebuild in the counted steps). On host backends the steps
-// between list builds run in one session (host_team.hpp): one launch per advance.
+// between list builds run in one session (host_team.hpp): one launch per advance, none on one thread.
 std::uint64_t g_launches = 0, g_copies = 0;
 void count_launch(const char*, const std::uint32_t, std::uint64_t*) { ++g_launches; }
 void count_copy(Kokkos::Tools::SpaceHandle, const char*, const void*, Kokkos::Tools::SpaceHandle, const char*,
@@ -202,8 +203,10 @@ TEST_P(EngineBackend, ThreeLaunchesAndNoCopiesPerStep) {
       ASSERT_EQ(e->report().rebuilds, rebuilds) << "the crystal must stay put";
       if (launch == gs::StepLaunch::PerKernel || !sessions_form_teams(GetParam()))
         EXPECT_EQ(g_launches, 450u) << "mu " << mu << ": kick-drift, pair loop, gather + kick";
-      else
+      else if (e->concurrency() > 1)
         EXPECT_EQ(g_launches, 2u) << "mu " << mu << ": one session per advance";
+      else
+        EXPECT_EQ(g_launches, 0u) << "mu " << mu << ": a team of one steps in the calling thread";
       EXPECT_EQ(g_copies, 0u) << "mu " << mu;
     }
 }
@@ -213,44 +216,58 @@ TEST_P(EngineBackend, ThreeLaunchesAndNoCopiesPerStep) {
 namespace {
 
 // A session's team (host_team.hpp): every item of every posted job is run once, by one member, in the
-// contiguous shares that make the same bits as a launch; the leader's exception ends the session, is
-// rethrown, and leaves the team free for the next session.
+// contiguous shares that make the same bits as a launch, in teams of every thread and of fewer (one: the
+// calling thread, in place); the leader's exception ends the session, is rethrown, and leaves the team free
+// for the next session.
 template <class Space>
 void check_sessions() {
   gs::StepSession<Space> session(gs::StepLaunch::Session);
   EXPECT_FALSE(session.active());
   std::vector<int> runs(1000, 0), owner(1000, -1);
-  session.run("test::session", [&] {
-    EXPECT_TRUE(session.active());
-    for (int items : {0, 1, 2, 3, 7, 1000}) {
-      std::fill(runs.begin(), runs.end(), 0);
-      session.run_shares(items, [&](int begin, int end) {
-        for (int i = begin; i < end; ++i) {
-          ++runs[i];
-          owner[i] = begin;
-        }
-      });
-      for (int i = 0; i < items; ++i) ASSERT_EQ(runs[i], 1) << items << " items, item " << i;
-      for (int i = items; i < 1000; ++i) ASSERT_EQ(runs[i], 0);
-      // contiguous shares: an item's share starts at or before it, and the shares' starts rise
-      for (int i = 1; i < items; ++i) ASSERT_GE(owner[i], owner[i - 1]);
-      // one share per thread
-      if (items == 1000 && gs::StepSession<Space>::forms_teams())
-        EXPECT_EQ(owner[999], (Space().concurrency() - 1) * ((999 + Space().concurrency()) / Space().concurrency()))
-            << Space().concurrency() << " threads";
-    }
+  const int all = Space().concurrency();
+  for (int team : {0, 1, all}) {
+    SCOPED_TRACE("team " + std::to_string(team));
+    const int size = gs::StepSession<Space>::forms_teams() ? (team == 0 ? all : team) : 1;
+    session.run(
+        "test::session",
+        [&] {
+          EXPECT_TRUE(session.active() || !gs::StepSession<Space>::forms_teams());
+          for (int items : {0, 1, 2, 3, 7, 1000}) {
+            std::fill(runs.begin(), runs.end(), 0);
+            session.run_shares(items, [&](int begin, int end) {
+              for (int i = begin; i < end; ++i) {
+                ++runs[i];
+                owner[i] = begin;
+              }
+            });
+            for (int i = 0; i < items; ++i) ASSERT_EQ(runs[i], 1) << items << " items, item " << i;
+            for (int i = items; i < 1000; ++i) ASSERT_EQ(runs[i], 0);
+            // contiguous shares: an item's share starts at or before it, and the shares' starts rise
+            for (int i = 1; i < items; ++i) ASSERT_GE(owner[i], owner[i - 1]);
+            // one share per member of the team
+            if (items == 1000) EXPECT_EQ(owner[999], (size - 1) * ((999 + size) / size)) << size << " threads";
+          }
+        },
+        team);
+    EXPECT_FALSE(session.active());
+  }
+  session.run("test::outer", [&] {
     bool nested = false;
     session.run("test::nested", [&] { nested = true; });  // already in a session: runs in place
     EXPECT_TRUE(nested);
   });
   EXPECT_FALSE(session.active());
-  EXPECT_THROW(session.run("test::throws",
-                           [&] {
-                             session.run_shares(10, [](int, int) {});
-                             throw std::runtime_error("leader");
-                           }),
-               std::runtime_error);
-  EXPECT_FALSE(session.active());
+  for (int team : {0, 1}) {
+    EXPECT_THROW(session.run(
+                     "test::throws",
+                     [&] {
+                       session.run_shares(10, [](int, int) {});
+                       throw std::runtime_error("leader");
+                     },
+                     team),
+                 std::runtime_error);
+    EXPECT_FALSE(session.active());
+  }
   int after = 0;
   session.run("test::after",
               [&] { session.run_shares(100, [&](int b, int e) { Kokkos::atomic_add(&after, e - b); }); });
@@ -274,5 +291,67 @@ TEST(StepSession, SerialDealsOutEveryItemOnceAndRethrows) { check_sessions<Kokko
 #ifdef KOKKOS_ENABLE_OPENMP
 TEST(StepSession, OpenMPDealsOutEveryItemOnceAndRethrows) { check_sessions<Kokkos::OpenMP>(); }
 #endif
+
+// ThreadChoice (thread_choice.hpp) on made-up timings: advances of 100 steps whose seconds depend on the team
+// size. It stays on every thread while that is fastest, moves to the faster size a probe finds, comes back
+// when the speeds turn, waits longer between probes that lose, and never leaves 1 .. all.
+struct Trace {
+  std::vector<int> sizes;  // the team size of each advance
+  int on(int t) const { return static_cast<int>(std::count(sizes.begin(), sizes.end(), t)); }
+};
+template <class Seconds>
+Trace run_choice(gs::ThreadChoice& choice, int advances, const Seconds& seconds) {
+  Trace trace;
+  for (int k = 0; k < advances; ++k) {
+    const int t = choice.threads();
+    trace.sizes.push_back(t);
+    choice.record(seconds(t), 100);
+  }
+  return trace;
+}
+
+TEST(ThreadChoice, FollowsTheFasterTeamSize) {
+  using C = gs::ThreadChoice;
+  {  // two threads twice as fast: the probes on one get rarer
+    C choice(2);
+    const Trace t = run_choice(choice, 2000, [](int n) { return 1.0 / n; });
+    EXPECT_EQ(t.sizes.front(), 2);
+    for (int k = 0; k < C::kShortestStay; ++k) EXPECT_EQ(t.sizes[k], 2);
+    EXPECT_EQ(t.sizes[C::kShortestStay], 1) << "the first probe";
+    EXPECT_LT(t.on(1), 8 * C::kProbe) << "stays double after each probe that loses";
+    EXPECT_EQ(t.on(1) % C::kProbe, 0);
+  }
+  {  // one thread faster: after the first probe it stays there
+    C choice(2);
+    const Trace t = run_choice(choice, 200, [](int n) { return n == 1 ? 1.0 : 3.0; });
+    EXPECT_EQ(t.sizes[C::kShortestStay + C::kProbe], 1);
+    EXPECT_GT(t.on(1), 150);
+  }
+  {  // speeds within the margin: no move
+    C choice(2);
+    const Trace t = run_choice(choice, 100, [](int n) { return n == 1 ? 0.97 : 1.0; });
+    EXPECT_EQ(t.sizes.back(), 2);
+  }
+  {  // the machine changes: two threads slow for a while (the other core busy), then fast again
+    C choice(2);
+    int k = 0;
+    const Trace t = run_choice(choice, 600, [&](int n) {
+      const bool busy = k++ < 300;
+      return n == 1 ? 1.0 : (busy ? 4.0 : 0.5);
+    });
+    EXPECT_EQ(t.sizes[299], 1);
+    EXPECT_EQ(t.sizes.back(), 2);
+  }
+  {  // many threads: each probe is a neighbour (half or twice the size), the sizes stay within 1 .. 16
+    C choice(16);
+    const Trace t = run_choice(choice, 3000, [](int n) { return 1.0 + std::fabs(std::log2(n) - 2.0); });  // fastest at 4
+    for (int s : t.sizes) ASSERT_TRUE(s == 1 || s == 2 || s == 4 || s == 8 || s == 16) << s;
+    EXPECT_EQ(t.sizes.back(), 4);
+  }
+  {  // one thread in all: no probe
+    C choice(1);
+    EXPECT_EQ(run_choice(choice, 100, [](int) { return 1.0; }).on(1), 100);
+  }
+}
 
 }  // namespace

@@ -450,13 +450,22 @@ TEST_P(InvarianceBackend, TrajectoryIsBitwiseTheSerialOne) {
   // strain rate: the cell is prescribed; stress: the cell follows the reduced stress, so the reductions too
   // must be bitwise the serial ones (each work item's partial value, summed in item order: reducers.hpp)
   // and with spatial sorting at every list build (the sort's order must not depend on the backend either)
-  // and whether the steps between list builds run in sessions or a launch per reduction (host_team.hpp)
-  for (const auto launch : {gs::StepLaunch::Session, gs::StepLaunch::PerKernel})
+  // and whether the steps between list builds run in sessions or a launch per reduction (host_team.hpp), and
+  // in sessions of every thread or of the team size the engine picks as it goes (thread_choice.hpp: its
+  // first 16 advances on every thread, then 4 on one)
+  struct Launch {
+    gs::StepLaunch launch;
+    gs::StepThreads threads;
+    const char* name;
+  };
+  for (const Launch launch : {Launch{gs::StepLaunch::Session, gs::StepThreads::All, "sessions"},
+                              Launch{gs::StepLaunch::PerKernel, gs::StepThreads::All, "a launch per reduction"},
+                              Launch{gs::StepLaunch::Session, gs::StepThreads::Fastest, "sessions, fastest team"}})
   for (int sort : {0, 1})
   for (const auto mode : {gs::AxisControl::Mode::StrainRate, gs::AxisControl::Mode::Stress})
     for (double mu : {0.0, 0.3}) {
       SCOPED_TRACE("sort_interval " + std::to_string(sort));
-      SCOPED_TRACE(launch == gs::StepLaunch::Session ? "sessions" : "a launch per reduction");
+      SCOPED_TRACE(launch.name);
       const bool stress = mode == gs::AxisControl::Mode::Stress;
       const auto s = squeezed_gas(300, 17);
       auto c = cfg("serial", mu, gs::ContactModel::Auto);
@@ -466,12 +475,18 @@ TEST_P(InvarianceBackend, TrajectoryIsBitwiseTheSerialOne) {
       c.launch = gs::StepLaunch::PerKernel;
       auto reference = gs::make_engine(s, c);
       c.backend = GetParam();
-      c.launch = launch;
+      c.launch = launch.launch;
+      c.threads = launch.threads;
       auto other = gs::make_engine(s, c);
-      reference->advance(400);
-      other->advance(400);
+      for (int k = 0; k < 40; ++k) {
+        reference->advance(10);
+        other->advance(10);
+      }
       ASSERT_GT(other->report().rebuilds, 2) << "the test must cross rebuilds";
       ASSERT_GT(other->report().contacts, 300);
+      const auto& by = other->steps_by_threads();
+      if (launch.threads == gs::StepThreads::Fastest && by.size() > 2)  // sessions of several threads
+        ASSERT_TRUE(by[1] > 0 && by.back() > 0) << "the team size must change";
       const auto a = reference->state(), b = other->state();
       for (int d = 0; d < 3; ++d) ASSERT_EQ(a.cell.length[d], b.cell.length[d]) << "mu " << mu;
       for (std::size_t i = 0; i < a.particles.size(); ++i)

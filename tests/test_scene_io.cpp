@@ -275,26 +275,44 @@ TEST_F(Cli, CellSqueezedBelowTheInteractionRangeStops) {
   EXPECT_FALSE(fs::exists(fs::path(out_) / "state.h5"));
 }
 
-// `grainstate run` without --threads or OMP_NUM_THREADS: one thread for a gas of fewer than 3000 beads, every
-// usable CPU from 3000 on; --threads decides when given. (summary.json's `concurrency`; one step each.)
-TEST_F(Cli, SmallGasRunsOnOneThreadUnlessToldOtherwise) {
+// `grainstate run` without --threads or OMP_NUM_THREADS starts every usable CPU and steps on the team sizes it
+// measures to be fastest (summary.json: `concurrency`, `steps_by_threads`); --threads or OMP_NUM_THREADS
+// decides when given, and every step then runs on all of them.
+TEST_F(Cli, ThreadsAreTheCountGivenElseEveryCpuOnTheFastestTeam) {
   const auto backends = gs::available_backends();
   if (std::find(backends.begin(), backends.end(), "openmp") == backends.end()) GTEST_SKIP() << "no OpenMP backend";
-  gs::testing::CliOptions unset;
-  unset.env = {"OMP_NUM_THREADS"};  // empty: not set
-  auto concurrency = [&](const std::vector<std::string>& extra) {
-    std::vector<std::string> args = {"run", scene_, "--out", out_, "--overwrite", "--quiet", "--backend", "openmp"};
+  struct Threads {
+    int concurrency;
+    nlohmann::json steps_by_threads;
+  };
+  auto threads = [&](const std::vector<std::string>& extra, const std::string& omp_num_threads) {
+    gs::testing::CliOptions env;
+    env.env = {"OMP_NUM_THREADS" + (omp_num_threads.empty() ? "" : "=" + omp_num_threads)};
+    std::vector<std::string> args = {"run", scene_, "--out", out_, "--overwrite", "--quiet", "--backend", "openmp",
+                                      "--set", "stages.0.max_steps=2000"};
     args.insert(args.end(), extra.begin(), extra.end());
-    const auto r = run_cli(args, unset);
+    const auto r = run_cli(args, env);
     EXPECT_EQ(r.code, 0) << r.err;
     std::ifstream in(fs::path(out_) / "summary.json");
-    return nlohmann::json::parse(in).at("concurrency").get<int>();
+    const auto j = nlohmann::json::parse(in);
+    return Threads{j.at("concurrency").get<int>(), j.at("steps_by_threads")};
   };
-  EXPECT_EQ(concurrency({"--set", "stages.0.max_steps=1"}), 1);
-  EXPECT_EQ(concurrency({"--set", "stages.0.max_steps=1", "sample.particles=2999"}), 1);
-  EXPECT_EQ(concurrency({"--threads", "2", "--set", "stages.0.max_steps=1"}), 2);
-  if (gs::campaign::usable_cpus().size() > 1)
-    EXPECT_GT(concurrency({"--set", "stages.0.max_steps=1", "sample.particles=3000"}), 1);
+  const int cpus = static_cast<int>(gs::campaign::usable_cpus().size());
+  const Threads picked = threads({}, "");
+  EXPECT_EQ(picked.concurrency, cpus);
+  std::int64_t steps = 0;
+  for (const auto& [team, n] : picked.steps_by_threads.items()) {
+    EXPECT_GE(std::stoi(team), 1);
+    EXPECT_LE(std::stoi(team), cpus);
+    steps += n.get<std::int64_t>();
+  }
+  EXPECT_EQ(steps, 2000);
+  const Threads two = threads({"--threads", "2"}, "");
+  EXPECT_EQ(two.concurrency, 2);
+  EXPECT_EQ(two.steps_by_threads, nlohmann::json({{"2", 2000}}));
+  const Threads one = threads({}, "1");
+  EXPECT_EQ(one.concurrency, 1);
+  EXPECT_EQ(one.steps_by_threads, nlohmann::json({{"1", 2000}}));
 }
 
 TEST_F(Cli, UnknownBackend) {

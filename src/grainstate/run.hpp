@@ -31,6 +31,9 @@ struct RunOptions {
   // >= 0: at the first check at or past this step (the run's step count, log.csv's first column) a checkpoint
   // is written and the run stops (RunStopped); needs out_dir.
   std::int64_t stop_after = -1;
+  // The host threads that run the steps: every thread of the backend, or as many of them as the engine
+  // measures to be fastest (a run given no thread count; EngineConfig::threads). The same bits either way.
+  StepThreads threads = StepThreads::All;
 };
 
 struct StageResult {

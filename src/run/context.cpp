@@ -116,6 +116,7 @@ RunContext::RunContext(const Scene& s, const RunOptions& o, Start start)
   use_skin(num.skin);
   config.sort_interval = num.sort_interval;
   config.backend = options.backend.empty() ? num.backend : options.backend;
+  config.threads = options.threads;
   config.cell.mass = num.cell_mass_factor * scales.m_total;
   config.cell.damping = num.cell_damping;
   check_time_steps(scene, scales);
@@ -318,14 +319,28 @@ void RunContext::print_stall(const std::string& stage) {
              equilibrium.unmet().describe());
 }
 
+void RunContext::replace_engine(std::unique_ptr<Engine> next) {
+  steps_by_threads_ = steps_by_threads();
+  engine = std::move(next);
+}
+
+std::vector<std::int64_t> RunContext::steps_by_threads() const {
+  std::vector<std::int64_t> sum = steps_by_threads_;
+  const auto& now = engine->steps_by_threads();
+  if (sum.size() < now.size()) sum.resize(now.size(), 0);
+  for (std::size_t t = 0; t < now.size(); ++t) sum[t] += now[t];
+  return sum;
+}
+
 void RunContext::print_progress(const std::string& stage, const StepReport& r) {
   fmt::print(stderr,
              "[{}] step {:>9}  t {:.4e} s  phi {:.5f}  P/P0 {:.5f}  Fmax/(a2P) {:.2e}  z {:.3f}  KE/Eel {:.1e}  "
-             "{:.0f} steps/s\n",
+             "{:.0f} steps/s{}\n",
              stage, r.step, r.time, solid_volume / r.volume(), r.pressure() / target,
              equilibrium.force_ratio(r, target), 2.0 * r.contacts / n_particles,
              r.elastic_energy > 0 ? r.loaded_kinetic_energy / r.elastic_energy : 0.0,
-             schedule_->progress_rate(r.step, Clock::now()));
+             schedule_->progress_rate(r.step, Clock::now()),
+             r.threads > 0 ? fmt::format(" on {} thread{}", r.threads, r.threads == 1 ? "" : "s") : "");
   const FireState& f = engine->fire_state();
   if (f.active)
     fmt::print(stderr, "[{}]   FIRE: dt/dt0 {:.3f}  alpha {:.3e}  resets {} in {} steps\n", stage, r.dt / f.base_dt,

@@ -68,7 +68,7 @@ class RunContext {
   // The pressure of the last compress or triaxial stage; before one, the first stage's, or the default
   // pressure (1e4 Pa) when the scene starts with a dilate or shake stage.
   double target = 0;
-  std::unique_ptr<Engine> engine;
+  std::unique_ptr<Engine> engine;  // replaced by replace_engine only
   AgnolinRoux equilibrium;
 
   // A resumed run: where its checkpoint stood.
@@ -118,8 +118,12 @@ class RunContext {
   template <class Start>
   void rebuild_engine(const Start& start) {
     config.material = material;
-    engine = make_engine(start, config);
+    replace_engine(make_engine(start, config));
   }
+  // `next` steps from now on, in place of the engine (whose steps_by_threads count on in steps_by_threads()).
+  void replace_engine(std::unique_ptr<Engine> next);
+  // Steps this process ran in step sessions of each team size (Engine::steps_by_threads), over its engines.
+  std::vector<std::int64_t> steps_by_threads() const;
   // Steps this process ran and then went back over (go_back_to): with the engine's step count since
   // first_step, the steps it ran.
   std::int64_t steps_undone() const { return steps_undone_; }
@@ -158,6 +162,7 @@ class RunContext {
   std::optional<OutputSchedule> schedule_;
   std::unique_ptr<CsvLog> log_;
   std::int64_t steps_undone_ = 0;
+  std::vector<std::int64_t> steps_by_threads_;  // of the engines replaced so far
 };
 
 }  // namespace gs::run

@@ -58,6 +58,7 @@ struct EngineConfig {
   int sort_interval = 0;   // reorder particles by bin every this many list builds (0: never; never the first)
   std::string backend = "default";  // serial | openmp | cuda | default
   StepLaunch launch = StepLaunch::Session;  // host backends (host_team.hpp)
+  StepThreads threads = StepThreads::All;   // the team size of the sessions (Session only)
 };
 
 class Engine {
@@ -86,6 +87,9 @@ class Engine {
   virtual int concurrency() const = 0;           // threads (host) or resident threads (device)
   virtual std::size_t device_bytes() const = 0;  // memory held by the engine's Views
   virtual double neighbor_seconds() const = 0;   // wall time spent rebuilding the list
+  // Steps run in step sessions of each team size t (element t; element 0: steps run outside sessions, e.g.
+  // launched per reduction or on a device), since the engine was built or restored.
+  virtual const std::vector<std::int64_t>& steps_by_threads() const = 0;
 };
 
 std::unique_ptr<Engine> make_engine(const State& initial, const EngineConfig& config);

@@ -20,6 +20,7 @@
 #include "grainstate/kernels/pair_loop.hpp"
 #include "grainstate/kernels/particles.hpp"
 #include "grainstate/kernels/profiling.hpp"
+#include "grainstate/kernels/thread_choice.hpp"
 
 namespace gs {
 // A named namespace and public members: CUDA's extended lambdas may not live in anonymous namespaces or
@@ -159,32 +160,45 @@ class EngineImpl final : public Engine {
 
   // A step is one move, or two for a frictional FIRE reset (its back pass, then the step from rest). A move
   // is its drift (begin_move), a list build when due, then its force evaluation (finish_move). The moves
-  // between two list builds run in one session (host_team.hpp); a build runs between sessions.
+  // between two list builds run in one session (host_team.hpp); a build runs between sessions. The sessions'
+  // team: every thread, or (StepThreads::Fastest) the size ThreadChoice picks from the timed advances.
   const StepReport& advance(std::int64_t n) override {
+    const bool teams = session_.runs_teams();
+    const bool choose = teams && config_.threads == StepThreads::Fastest;
+    const int team = choose ? choice_.threads() : concurrency();
+    const std::int64_t first_step = report_.step;
+    const Kokkos::Timer timer;
     std::int64_t k = 0;
     bool drifted = false;  // the move's drift is done: its forces are next
     fire_pass_ = FirePass::Step;
+    // the moves up to the next list build, or to the n-th step
+    const auto moves = [&] {
+      for (;;) {
+        if (!drifted) {
+          const Drift d = begin_move();
+          if (d == Drift::NotFinite) return;
+          drifted = true;
+          if (d == Drift::RebuildDue) return;
+        }
+        // the snapshot diagnostics of the pair loop (energies, extremes, counts) on the last step only
+        const bool stepped = k + 1 < n ? finish_move<false>() : finish_move<true>();
+        drifted = false;
+        if (!report_.finite || (stepped && ++k == n)) return;
+      }
+    };
     while (k < n) {
       reserve_partials();
-      session_.run("grainstate::steps", [&] {
-        for (;;) {
-          if (!drifted) {
-            const Drift d = begin_move();
-            if (d == Drift::NotFinite) return;
-            drifted = true;
-            if (d == Drift::RebuildDue) return;
-          }
-          // the snapshot diagnostics of the pair loop (energies, extremes, counts) on the last step only
-          const bool stepped = k + 1 < n ? finish_move<false>() : finish_move<true>();
-          drifted = false;
-          if (!report_.finite || (stepped && ++k == n)) return;
-        }
-      });
+      session_.run("grainstate::steps", moves, team);
       if (!drifted || !report_.finite) break;
       rebuild();
     }
+    const std::int64_t ran = report_.step - first_step;
+    if (choose) choice_.record(timer.seconds(), ran);
+    report_.threads = teams ? team : 0;
+    steps_by_threads_[report_.threads] += ran;
     return report_;
   }
+  const std::vector<std::int64_t>& steps_by_threads() const override { return steps_by_threads_; }
 
   State state() const override {
     State s;
@@ -641,6 +655,9 @@ class EngineImpl final : public Engine {
   FireMove fire_move_;
   FirePass fire_pass_ = FirePass::Step;
   StepSession<Space> session_{config_.launch};
+  ThreadChoice choice_{Space().concurrency()};
+  std::vector<std::int64_t> steps_by_threads_ =
+      std::vector<std::int64_t>((StepSession<Space>::forms_teams() ? Space().concurrency() : 0) + 1, 0);
   Cell cell_{};
   double contact_range_ = 0;
   std::array<double, 6> contact_virial_{};

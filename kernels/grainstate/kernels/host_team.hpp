@@ -3,12 +3,13 @@
 //
 // A Kokkos launch on a host backend forks and joins its threads, which costs microseconds (docs/performance.md,
 // "Launches on host backends"), and a small sample's time step is only three reductions of a few microseconds
-// of work each. A session is one launch of a team of every host thread. Its
-// first thread, the leader, runs the caller's code; every reduction that code reaches (reduce_items) is
+// of work each. A session is one launch of a team of host threads, every one of the backend's or fewer (a
+// team of one runs in the calling thread, without a launch). Its first thread, the leader, runs the caller's
+// code; every reduction that code reaches (reduce_items) is
 // posted to the team: each thread takes its contiguous share of the work items and writes every item's value
 // into the caller's partial values, the team meets at a barrier, and the leader adds the values in item
 // order, as after a launch of its own. The items, their values and the order of the sums are those of a
-// launch per reduction, so a session gives the same bits.
+// launch per reduction, so a session gives the same bits, whatever the size of its team.
 //
 // Inside a session the leader's code may post reductions and do host arithmetic, nothing else: Kokkos 3.4
 // refuses a nested parallel_reduce or scan, and Kokkos 4 and later a fence (which freeing a View does). So
@@ -38,8 +39,9 @@ class StepSession {
   explicit StepSession(StepLaunch) {}
   bool active() const { return false; }
   static bool forms_teams() { return false; }
+  bool runs_teams() const { return false; }
   template <class Body>
-  void run(const char*, Body&& body) {
+  void run(const char*, Body&& body, int = 0) {
     body();
   }
 };
@@ -61,12 +63,18 @@ class StepSession<Space, true> {
   StepSession& operator=(const StepSession&) = delete;
 
   // True while the leader runs a session's code: reductions are then posted to its team.
-  bool active() const { return leader_ != nullptr; }
+  bool active() const { return team_ > 0; }
 
   // Whether run() forms a team: the backend's teams can hold every host thread.
   static bool forms_teams() {
     const auto probe = [](const Member&) {};
     return Policy(1, 1).team_size_max(probe, Kokkos::ParallelForTag()) >= Space().concurrency();
+  }
+
+  // Whether run() would run a session with a team (of the size it is given), not the code in place with its
+  // reductions launched each.
+  bool runs_teams() const {
+    return launch_ == StepLaunch::Session && !active() && forms_teams() && !in_parallel_region();
   }
 
   static bool in_parallel_region() {
@@ -77,17 +85,30 @@ class StepSession<Space, true> {
 #endif
   }
 
-  // Runs body as a session's leader. In place, its reductions launched each, when sessions are off, when a
-  // session is active already, when the backend's teams cannot hold every host thread, and inside another
-  // parallel region (where Kokkos runs a launch on one thread, or refuses it).
+  // Runs body as the leader of a session of `threads` threads (1 .. the backend's; 0, or more than it has: all).
+  // In place, its reductions launched each, when sessions are off, when a session is active already, when the
+  // backend's teams cannot hold every host thread, and inside another parallel region (where Kokkos runs a
+  // launch on one thread, or refuses it). A team of one is the calling thread, which runs every share.
   template <class Body>
-  void run(const char* label, Body&& body) {
-    if (launch_ == StepLaunch::PerKernel || active() || !forms_teams() || in_parallel_region()) {
+  void run(const char* label, Body&& body, int threads = 0) {
+    if (!runs_teams()) {
       body();
       return;
     }
+    const int all = Space().concurrency();
+    if (threads <= 0 || threads > all) threads = all;
+    if (threads == 1) {
+      team_ = 1;
+      try {
+        body();
+      } catch (...) {
+        team_ = 0;
+        throw;
+      }
+      team_ = 0;
+      return;
+    }
     std::exception_ptr error;
-    const int threads = Space().concurrency();
     const auto team = [&](const Member& m) {
       if (m.team_size() != threads) {  // no member may wait for a thread the team lacks
         if (m.team_rank() == 0)
@@ -97,7 +118,7 @@ class StepSession<Space, true> {
         return;
       }
       if (m.team_rank() != 0) return serve(m);
-      leader_ = &m;
+      team_ = threads;
       try {
         body();
       } catch (...) {
@@ -105,7 +126,7 @@ class StepSession<Space, true> {
       }
       board_.job = Job{};
       board_.meet();  // releases the team from serve()
-      leader_ = nullptr;
+      team_ = 0;
     };
     board_.size = threads;
     Kokkos::parallel_for(label, Policy(1, threads), team);
@@ -117,9 +138,11 @@ class StepSession<Space, true> {
   // every member has run its share. run must not throw (the kernels' functors do not).
   template <class Run>
   void run_shares(int items, const Run& run) {
-    board_.job = Job{&run_share<Run>, &run, items};
+    const Job job{&run_share<Run>, &run, items};
+    if (team_ == 1) return share(0, 1, job);
+    board_.job = job;
     board_.meet();
-    share(*leader_, board_.job);
+    share(0, team_, job);
     board_.meet();
   }
 
@@ -129,10 +152,11 @@ class StepSession<Space, true> {
     (*static_cast<const Run*>(run))(begin, end);
   }
 
-  // The member's contiguous share of the job's items (the same for every job of the same size).
-  static void share(const Member& m, const Job& j) {
-    const int per = (j.items + m.team_size() - 1) / m.team_size();
-    const int begin = std::min(j.items, m.team_rank() * per);
+  // Member `rank`'s contiguous share of the job's items in a team of `size` (the same for every job of the
+  // same size).
+  static void share(int rank, int size, const Job& j) {
+    const int per = (j.items + size - 1) / size;
+    const int begin = std::min(j.items, rank * per);
     j.run(j.work, begin, std::min(j.items, begin + per));
   }
 
@@ -141,7 +165,7 @@ class StepSession<Space, true> {
       board_.meet();  // a job is posted
       const Job j = board_.job;
       if (j.run == nullptr) return;
-      share(m, j);
+      share(m.team_rank(), m.team_size(), j);
       board_.meet();  // the job is done
     }
   }
@@ -170,7 +194,7 @@ class StepSession<Space, true> {
   };
 
   StepLaunch launch_;
-  const Member* leader_ = nullptr;
+  int team_ = 0;  // the active session's team size (0: none active)
   Board board_;
 };
 

@@ -81,6 +81,7 @@ struct StepReport {
   double affine_modulus = 0;       // Pa, sum K_N d^2 / (5 V): Voigt estimate of C11 (cell damping)
   int contacts = 0;
   int rebuilds = 0;
+  int threads = 0;                 // host threads of the last advance's step sessions (0: none); not checkpointed
   std::array<double, 3> length{};
   std::array<double, 3> rate{};
   bool finite = true;
