@@ -478,15 +478,21 @@ TEST_P(InvarianceBackend, TrajectoryIsBitwiseTheSerialOne) {
       c.launch = launch.launch;
       c.threads = launch.threads;
       auto other = gs::make_engine(s, c);
+      int builds_alone = 0;  // list builds inside advances on a team of one (run on Serial: rebuild())
       for (int k = 0; k < 40; ++k) {
         reference->advance(10);
+        const int before = other->report().rebuilds;
         other->advance(10);
+        if (other->report().threads == 1) builds_alone += other->report().rebuilds - before;
       }
       ASSERT_GT(other->report().rebuilds, 2) << "the test must cross rebuilds";
       ASSERT_GT(other->report().contacts, 300);
       const auto& by = other->steps_by_threads();
-      if (launch.threads == gs::StepThreads::Fastest && by.size() > 2)  // sessions of several threads
+      if (launch.threads == gs::StepThreads::Fastest && by.size() > 2) {  // sessions of several threads
         ASSERT_TRUE(by[1] > 0 && by.back() > 0) << "the team size must change";
+        // on two threads the first probe (advances 17 to 20) is on one, whatever the timings
+        if (by.size() == 3) ASSERT_GT(builds_alone, 0) << "the test must cross list builds on a team of one";
+      }
       const auto a = reference->state(), b = other->state();
       for (int d = 0; d < 3; ++d) ASSERT_EQ(a.cell.length[d], b.cell.length[d]) << "mu " << mu;
       for (std::size_t i = 0; i < a.particles.size(); ++i)

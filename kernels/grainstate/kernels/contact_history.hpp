@@ -20,8 +20,11 @@ struct TangentialHistory {
   using Overlap = Kokkos::View<double*, MemSpace>;
   Force force;      // stored F_T (on j from i)
   Overlap overlap;  // h at the last step (0: not touching)
+  // Zeroed by Exec.
+  template <class Exec = typename MemSpace::execution_space>
   static TangentialHistory allocate(std::size_t slots) {
-    return {Force("grainstate::history::force", slots), Overlap("grainstate::history::overlap", slots)};
+    return {Force(Kokkos::view_alloc(Exec(), std::string("grainstate::history::force")), slots),
+            Overlap(Kokkos::view_alloc(Exec(), std::string("grainstate::history::overlap")), slots)};
   }
 };
 
@@ -42,13 +45,17 @@ struct ListRows {
   IntView offsets, neighbors;
 };
 
-// A copy of a list's rows, kept across the rebuild that replaces them.
-template <class IntView>
+// A copy of a list's rows, kept across the rebuild that replaces them, made by Exec.
+template <class Exec, class IntView>
 ListRows<IntView> copy_rows(const IntView& offsets, const IntView& neighbors) {
-  ListRows<IntView> r{IntView("grainstate::history::old_offsets", offsets.extent(0)),
-                      IntView("grainstate::history::old_neighbors", neighbors.extent(0))};
-  Kokkos::deep_copy(r.offsets, offsets);
-  Kokkos::deep_copy(r.neighbors, neighbors);
+  const auto alloc = [](const char* label) {
+    return Kokkos::view_alloc(Exec(), Kokkos::WithoutInitializing, std::string(label));
+  };
+  ListRows<IntView> r{IntView(alloc("grainstate::history::old_offsets"), offsets.extent(0)),
+                      IntView(alloc("grainstate::history::old_neighbors"), neighbors.extent(0))};
+  Kokkos::deep_copy(Exec(), r.offsets, offsets);
+  Kokkos::deep_copy(Exec(), r.neighbors, neighbors);
+  Exec().fence();
   return r;
 }
 
@@ -79,14 +86,14 @@ void seed_history(const TangentialHistory<MemSpace>& history, const ListRows<Int
 }
 
 // History carry-over across a rebuild in the same particle indices: each new row merged with the old one.
-// Slots of pairs new to the list keep what `to` holds (zero when freshly allocated).
-template <class Space, class MemSpace, class IntView>
+// Slots of pairs new to the list keep what `to` holds (zero when freshly allocated). Exec: where it runs.
+template <class Exec, class MemSpace, class IntView>
 void carry_history(const TangentialHistory<MemSpace>& from, const ListRows<IntView>& old_rows,
                    const TangentialHistory<MemSpace>& to, const ListRows<IntView>& new_rows, int n) {
   const auto oo = old_rows.offsets, on = old_rows.neighbors;
   const auto no = new_rows.offsets, nn = new_rows.neighbors;
   const TangentialHistory<MemSpace> old = from, now = to;
-  Kokkos::parallel_for("grainstate::history::carry", Kokkos::RangePolicy<Space>(0, n), KOKKOS_LAMBDA(int i) {
+  Kokkos::parallel_for("grainstate::history::carry", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(int i) {
     int a = oo(i);
     const int ae = oo(i + 1);
     for (int k = no(i); k < no(i + 1); ++k) {
@@ -102,14 +109,14 @@ void carry_history(const TangentialHistory<MemSpace>& from, const ListRows<IntVi
 
 // History carry-over across a sort: new pair (i, j) was old pair (perm(i), perm(j)), stored under the smaller
 // old index; when that was j's, the stored force (on the partner from the owner) changes sign.
-template <class Space, class MemSpace, class IntView>
+template <class Exec, class MemSpace, class IntView>
 void carry_history_sorted(const TangentialHistory<MemSpace>& from, const ListRows<IntView>& old_rows,
                           const TangentialHistory<MemSpace>& to, const ListRows<IntView>& new_rows,
                           const IntView& perm, int n) {
   const auto oo = old_rows.offsets, on = old_rows.neighbors;
   const auto no = new_rows.offsets, nn = new_rows.neighbors;
   const TangentialHistory<MemSpace> old = from, now = to;
-  Kokkos::parallel_for("grainstate::history::carry_sorted", Kokkos::RangePolicy<Space>(0, n),
+  Kokkos::parallel_for("grainstate::history::carry_sorted", Kokkos::RangePolicy<Exec>(0, n),
                        KOKKOS_LAMBDA(int i) {
                          for (int k = no(i); k < no(i + 1); ++k) {
                            const int a = perm(i), b = perm(nn(k));

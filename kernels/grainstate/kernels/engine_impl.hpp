@@ -49,6 +49,12 @@ class EngineImpl final : public Engine {
   using Sink = std::conditional_t<kScatter, ParticleSums<kFrictional>, OutputRows>;
   // list slots per work item of the pair loop: a vectorised loop on host backends, one slot per GPU thread
   static constexpr int kChunk = std::is_same<memory_space, Kokkos::HostSpace>::value ? 256 : 1;
+  // what runs the list builds between the sessions of a team of one (rebuild): Serial on host backends
+#ifdef KOKKOS_ENABLE_SERIAL
+  using Alone = std::conditional_t<std::is_same<memory_space, Kokkos::HostSpace>::value, Kokkos::Serial, Space>;
+#else
+  using Alone = Space;
+#endif
   // particles per work item of the integrator's reductions (reducers.hpp, Chunked)
   static constexpr int kParticleChunk = std::is_same<memory_space, Kokkos::HostSpace>::value ? 128 : 1;
 
@@ -166,6 +172,7 @@ class EngineImpl final : public Engine {
     const bool teams = session_.runs_teams();
     const bool choose = teams && config_.threads == StepThreads::Fastest;
     const int team = choose ? choice_.threads() : concurrency();
+    team_ = teams ? team : 0;
     const std::int64_t first_step = report_.step;
     const Kokkos::Timer timer;
     std::int64_t k = 0;
@@ -194,8 +201,9 @@ class EngineImpl final : public Engine {
     }
     const std::int64_t ran = report_.step - first_step;
     if (choose) choice_.record(timer.seconds(), ran);
-    report_.threads = teams ? team : 0;
-    steps_by_threads_[report_.threads] += ran;
+    report_.threads = team_;
+    steps_by_threads_[team_] += ran;
+    team_ = 0;
     return report_;
   }
   const std::vector<std::int64_t>& steps_by_threads() const override { return steps_by_threads_; }
@@ -235,36 +243,46 @@ class EngineImpl final : public Engine {
   ListRows<IntView> rows() const { return {neighbors_.offsets, neighbors_.neighbors}; }
 
   // Builds the list (and, when due and allowed, sorts the particles: only where the forces are evaluated
-  // next); a frictional engine carries its tangential history over to the new slots by pair.
+  // next); a frictional engine carries its tangential history over to the new slots by pair. Between the
+  // sessions of an advance on a team of one (StepThreads::Fastest), on one thread (Alone): a launch of a host
+  // backend waits for every thread, a busy one too, and every backend builds the same list.
   enum class Sorting { WhenDue, Never };
   void rebuild(Sorting sorting = Sorting::WhenDue) {
     Kokkos::Timer t;
-    if constexpr (kFrictional) {
-      ListRows<IntView> old_rows;
-      if (neighbors_.builds > 0) old_rows = copy_rows(neighbors_.offsets, neighbors_.neighbors);
-      const History old = history_;
-      neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
-      const IntView perm = sorting == Sorting::WhenDue && sort_due() ? sort_particles() : IntView();
-      history_ = History::allocate(neighbors_.neighbors.extent(0));
-      const int n = particles_.size();
-      if (old_rows.offsets.extent(0) > 0) {
-        if (perm.extent(0) > 0) carry_history_sorted<Space>(old, old_rows, history_, rows(), perm, n);
-        else carry_history<Space>(old, old_rows, history_, rows(), n);
-      }
-    } else {
-      neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
-      if (sorting == Sorting::WhenDue && sort_due()) sort_particles();
-    }
-    size_slot_output();
+    if (team_ == 1) rebuild_on<Alone>(sorting);
+    else rebuild_on<Space>(sorting);
     neighbor_seconds_ += t.seconds();
     report_.rebuilds = neighbors_.builds;
   }
 
+  template <class Exec>
+  void rebuild_on(Sorting sorting) {
+    if constexpr (kFrictional) {
+      ListRows<IntView> old_rows;
+      if (neighbors_.builds > 0) old_rows = copy_rows<Exec>(neighbors_.offsets, neighbors_.neighbors);
+      const History old = history_;
+      neighbors_.template build<Exec>(particles_.x, cell_, contact_range_, config_.skin);
+      const IntView perm = sorting == Sorting::WhenDue && sort_due() ? sort_particles<Exec>() : IntView();
+      history_ = History::template allocate<Exec>(neighbors_.neighbors.extent(0));
+      const int n = particles_.size();
+      if (old_rows.offsets.extent(0) > 0) {
+        if (perm.extent(0) > 0) carry_history_sorted<Exec>(old, old_rows, history_, rows(), perm, n);
+        else carry_history<Exec>(old, old_rows, history_, rows(), n);
+      }
+    } else {
+      neighbors_.template build<Exec>(particles_.x, cell_, contact_range_, config_.skin);
+      if (sorting == Sorting::WhenDue && sort_due()) sort_particles<Exec>();
+    }
+    size_slot_output<Exec>();
+  }
+
+  template <class Exec = Space>
   void size_slot_output() {
     if constexpr (kScatter) return;  // no slot rows
     const std::size_t cap = neighbors_.neighbors.extent(0);
     if (output_.slot.extent(0) >= cap) return;
-    output_.slot = decltype(output_.slot)("grainstate::slots::output", cap);
+    output_.slot = decltype(output_.slot)(
+        Kokkos::view_alloc(Exec(), Kokkos::WithoutInitializing, std::string("grainstate::slots::output")), cap);
   }
 
   // Never at the first build: until then particle indices are the caller's, in which a state's contact list
@@ -275,12 +293,15 @@ class EngineImpl final : public Engine {
 
   // Reorders the particles in the bin order of the list just built, then builds the list again in the new
   // indices; returns the permutation (new i = old perm(i)).
+  template <class Exec>
   IntView sort_particles() {
-    IntView perm("grainstate::sort::perm", particles_.size());
-    Kokkos::deep_copy(perm, Kokkos::subview(neighbors_.bin_order(), std::make_pair(0, particles_.size())));
-    particles_.permute(perm);
+    IntView perm(Kokkos::view_alloc(Exec(), Kokkos::WithoutInitializing, std::string("grainstate::sort::perm")),
+                 particles_.size());
+    Kokkos::deep_copy(Exec(), perm, Kokkos::subview(neighbors_.bin_order(), std::make_pair(0, particles_.size())));
+    Exec().fence();
+    particles_.template permute<Exec>(perm);
     --neighbors_.builds;  // one logical rebuild
-    neighbors_.build(particles_.x, cell_, contact_range_, config_.skin);
+    neighbors_.template build<Exec>(particles_.x, cell_, contact_range_, config_.skin);
     return perm;
   }
 
@@ -656,6 +677,7 @@ class EngineImpl final : public Engine {
   FirePass fire_pass_ = FirePass::Step;
   StepSession<Space> session_{config_.launch};
   ThreadChoice choice_{Space().concurrency()};
+  int team_ = 0;  // the sessions' team size while advance() runs (0: outside it, or no sessions)
   std::vector<std::int64_t> steps_by_threads_ =
       std::vector<std::int64_t>((StepSession<Space>::forms_teams() ? Space().concurrency() : 0) + 1, 0);
   Cell cell_{};

@@ -15,11 +15,11 @@
 
 namespace gs {
 
-// out(k) = sum_{m<k} in(m) for k <= n (in place allowed); in(n) is ignored.
-template <class Space, class IntView>
+// out(k) = sum_{m<k} in(m) for k <= n (in place allowed); in(n) is ignored. Exec: where it runs.
+template <class Exec, class IntView>
 void exclusive_scan(const char* label, const IntView& in, const IntView& out, int n) {
   Kokkos::parallel_scan(
-      label, Kokkos::RangePolicy<Space>(0, n + 1), KOKKOS_LAMBDA(int k, int& partial, bool final) {
+      label, Kokkos::RangePolicy<Exec>(0, n + 1), KOKKOS_LAMBDA(int k, int& partial, bool final) {
         const int v = k < n ? in(k) : 0;
         if (final) out(k) = partial;
         partial += v;
@@ -130,8 +130,10 @@ class NeighborList {
     return b;
   }
 
-  // Wraps x into the cell, bins it, and lists every pair closer than `cutoff`.
-  template <class Vectors>
+  // Wraps x into the cell, bins it, and lists every pair closer than `cutoff`. Exec: the execution space that
+  // runs the build, Space or another one with access to its memory (e.g. Serial for an OpenMP engine that
+  // steps on one thread); every one builds the same list.
+  template <class Exec = Space, class Vectors>
   void build(const Vectors& x, const Cell& cell, double contact_range, double skin_length) {
     const ScopedRegion region("grainstate::neighbors::build");
     skin = skin_length;
@@ -143,9 +145,9 @@ class NeighborList {
       nb[a] = static_cast<int>(cell.L[a] / cutoff);
       if (nb[a] < 3) nb[a] = 1;  // one bin along the axis; the minimum image does the rest
     }
-    bin_particles(x, cell, nb);
-    slots = list_pairs(x, cell, nb);
-    index_slots(n);
+    bin_particles<Exec>(x, cell, nb);
+    slots = list_pairs<Exec>(x, cell, nb);
+    index_slots<Exec>(n);
     L_build_ = cell.L;
     ++builds;
   }
@@ -166,21 +168,22 @@ class NeighborList {
 
   // Wraps x into the cell, stores the reduced positions, and sorts the particles into bins (bin_items_ in
   // bin order, each bin's particles ascending).
-  template <class Vectors>
+  template <class Exec, class Vectors>
   void bin_particles(const Vectors& x, const Cell& cell, const Bins& nb) {
     const int n = static_cast<int>(x.extent(0));
     const int nbins = nb[0] * nb[1] * nb[2];
+    const auto alloc = [](const char* label) { return Kokkos::view_alloc(Exec(), std::string(label)); };
     if (static_cast<int>(bin_count_.extent(0)) < nbins + 1) {
-      bin_count_ = IntView("grainstate::neighbors::bin_count", nbins + 1);
-      bin_start_ = IntView("grainstate::neighbors::bin_start", nbins + 1);
+      bin_count_ = IntView(alloc("grainstate::neighbors::bin_count"), nbins + 1);
+      bin_start_ = IntView(alloc("grainstate::neighbors::bin_start"), nbins + 1);
     }
     if (static_cast<int>(bin_of_.extent(0)) != n) {
-      bin_of_ = IntView("grainstate::neighbors::bin_of", n);
-      bin_items_ = IntView("grainstate::neighbors::bin_items", n);
-      offsets = IntView("grainstate::neighbors::offsets", n + 1);
-      s_build_ = Kokkos::View<double* [3], memory_space>("grainstate::neighbors::s_build", n);
+      bin_of_ = IntView(alloc("grainstate::neighbors::bin_of"), n);
+      bin_items_ = IntView(alloc("grainstate::neighbors::bin_items"), n);
+      offsets = IntView(alloc("grainstate::neighbors::offsets"), n + 1);
+      s_build_ = Kokkos::View<double* [3], memory_space>(alloc("grainstate::neighbors::s_build"), n);
     }
-    Kokkos::deep_copy(bin_count_, 0);
+    Kokkos::deep_copy(Exec(), bin_count_, 0);
 
     auto bin_of = bin_of_;
     auto bin_count = bin_count_;
@@ -188,7 +191,7 @@ class NeighborList {
     auto bin_items = bin_items_;
     auto s_build = s_build_;
     const int nbx = nb[0], nby = nb[1], nbz = nb[2];
-    using Range = Kokkos::RangePolicy<Space>;
+    using Range = Kokkos::RangePolicy<Exec>;
 
     Kokkos::parallel_for(
         "grainstate::neighbors::bin", Range(0, n), KOKKOS_LAMBDA(int i) {
@@ -204,8 +207,8 @@ class NeighborList {
           bin_of(i) = b;
           Kokkos::atomic_add(&bin_count(b), 1);
         });
-    exclusive_scan<Space>("grainstate::neighbors::bin_scan", bin_count, bin_start, nbins);
-    Kokkos::deep_copy(bin_count, 0);
+    exclusive_scan<Exec>("grainstate::neighbors::bin_scan", bin_count, bin_start, nbins);
+    Kokkos::deep_copy(Exec(), bin_count, 0);
     Kokkos::parallel_for(
         "grainstate::neighbors::bin_fill", Range(0, n), KOKKOS_LAMBDA(int i) {
           const int b = bin_of(i);
@@ -219,10 +222,10 @@ class NeighborList {
 
   // The rows of the binned particles: offsets and neighbors, each row sorted by partner; returns the slot
   // count.
-  template <class Vectors>
+  template <class Exec, class Vectors>
   int list_pairs(const Vectors& x, const Cell& cell, const Bins& nb) {
     const int n = static_cast<int>(x.extent(0));
-    using Range = Kokkos::RangePolicy<Space>;
+    using Range = Kokkos::RangePolicy<Exec>;
     const double rc2 = cutoff * cutoff;
     auto offs = offsets;
     const BinVisitor<Vectors, IntView> visit{x, bin_of_, bin_start_, bin_items_, cell, rc2, nb[0], nb[1], nb[2]};
@@ -230,7 +233,8 @@ class NeighborList {
     // the previous build's longest row); otherwise a second visit writes the rows.
     const int cap = row_capacity_;
     if (static_cast<std::size_t>(n) * cap > scratch_.extent(0))
-      scratch_ = IntView("grainstate::neighbors::scratch", static_cast<std::size_t>(n) * cap);
+      scratch_ = IntView(Kokkos::view_alloc(Exec(), std::string("grainstate::neighbors::scratch")),
+                         static_cast<std::size_t>(n) * cap);
     auto scratch = scratch_;
     int longest = 0;
     Kokkos::parallel_reduce(
@@ -243,11 +247,12 @@ class NeighborList {
           m = n_i > m ? n_i : m;
         },
         Kokkos::Max<int>(longest));
-    exclusive_scan<Space>("grainstate::neighbors::scan", offs, offs, n);
+    exclusive_scan<Exec>("grainstate::neighbors::scan", offs, offs, n);
     int total = 0;
-    Kokkos::deep_copy(total, Kokkos::subview(offs, n));
+    Kokkos::deep_copy(Exec(), total, Kokkos::subview(offs, n));
+    Exec().fence();
     if (static_cast<int>(neighbors.extent(0)) < total) {
-      neighbors = IntView("grainstate::neighbors::list", total + total / 8 + 16);
+      neighbors = IntView(Kokkos::view_alloc(Exec(), std::string("grainstate::neighbors::list")), total + total / 8 + 16);
     }
     auto neigh = neighbors;
     const bool from_scratch = longest <= cap;
@@ -287,7 +292,7 @@ class NeighborList {
     Kokkos::deep_copy(neighbors, hn);
     Kokkos::deep_copy(s_build_, hs);
     slots = offs.empty() ? 0 : offs.back();
-    index_slots(static_cast<int>(offs.size()) - 1);
+    index_slots<Space>(static_cast<int>(offs.size()) - 1);
     L_build_ = {saved.length_at_build[0], saved.length_at_build[1], saved.length_at_build[2]};
     builds = saved.builds;
     cutoff = saved.cutoff;
@@ -296,21 +301,23 @@ class NeighborList {
 
   // Owner of every slot and (IncomingSlots::Index) the incoming slots of every particle (count -> scan -> fill,
   // rows sorted).
+  template <class Exec>
   void index_slots(int n) {
-    using Range = Kokkos::RangePolicy<Space>;
+    using Range = Kokkos::RangePolicy<Exec>;
+    const auto alloc = [](const char* label) { return Kokkos::view_alloc(Exec(), std::string(label)); };
     auto offs = offsets;
     auto neigh = neighbors;
-    if (owner.extent(0) < neighbors.extent(0)) owner = IntView("grainstate::neighbors::owner", neighbors.extent(0));
+    if (owner.extent(0) < neighbors.extent(0)) owner = IntView(alloc("grainstate::neighbors::owner"), neighbors.extent(0));
     auto own = owner;
     const bool index_incoming = incoming_ == IncomingSlots::Index;
     if (index_incoming) {
       if (in_slots.extent(0) < neighbors.extent(0))
-        in_slots = IntView("grainstate::neighbors::in_slots", neighbors.extent(0));
+        in_slots = IntView(alloc("grainstate::neighbors::in_slots"), neighbors.extent(0));
       if (static_cast<int>(in_offsets.extent(0)) != n + 1) {
-        in_offsets = IntView("grainstate::neighbors::in_offsets", n + 1);
-        in_count_ = IntView("grainstate::neighbors::in_count", n + 1);
+        in_offsets = IntView(alloc("grainstate::neighbors::in_offsets"), n + 1);
+        in_count_ = IntView(alloc("grainstate::neighbors::in_count"), n + 1);
       }
-      Kokkos::deep_copy(in_count_, 0);
+      Kokkos::deep_copy(Exec(), in_count_, 0);
     }
     auto count = in_count_;
     auto in_offs = in_offsets;
@@ -323,8 +330,8 @@ class NeighborList {
           }
         });
     if (!index_incoming) return;
-    exclusive_scan<Space>("grainstate::neighbors::in_scan", count, in_offs, n);
-    Kokkos::deep_copy(count, 0);
+    exclusive_scan<Exec>("grainstate::neighbors::in_scan", count, in_offs, n);
+    Kokkos::deep_copy(Exec(), count, 0);
     Kokkos::parallel_for(
         "grainstate::neighbors::in_fill", Range(0, slots), KOKKOS_LAMBDA(int k) {
           const int j = neigh(k);

@@ -35,16 +35,16 @@ struct ParticleViews {
 
   bool frictional() const { return omega.extent(0) > 0; }
 
-  // Reorders the particles: new i = old perm(i) (a spatial sort). Forces and torques are not carried: the
-  // engine sorts only between the drift and the next force evaluation, which recomputes them.
-  template <class IntView>
+  // Reorders the particles: new i = old perm(i) (a spatial sort), run by Exec. Forces and torques are not
+  // carried: the engine sorts only between the drift and the next force evaluation, which recomputes them.
+  template <class Exec = Space, class IntView>
   void permute(const IntView& perm) {
-    permuted(x, perm, "grainstate::x");
-    permuted(v, perm, "grainstate::v");
-    if (frictional()) permuted(omega, perm, "grainstate::omega");
-    permuted(radius, perm, "grainstate::radius");
-    permuted(mass, perm, "grainstate::mass");
-    permuted(id, perm, "grainstate::id");
+    permuted<Exec>(x, perm, "grainstate::x");
+    permuted<Exec>(v, perm, "grainstate::v");
+    if (frictional()) permuted<Exec>(omega, perm, "grainstate::omega");
+    permuted<Exec>(radius, perm, "grainstate::radius");
+    permuted<Exec>(mass, perm, "grainstate::mass");
+    permuted<Exec>(id, perm, "grainstate::id");
   }
 
   // out(i) = in(perm(i)), row by row (a named functor: CUDA allows no device lambda inside a generic one).
@@ -60,10 +60,10 @@ struct ParticleViews {
       }
     }
   };
-  template <class V, class IntView>
+  template <class Exec, class V, class IntView>
   void permuted(V& a, const IntView& perm, const char* label) {
-    V out(std::string(label), size());
-    Kokkos::parallel_for("grainstate::sort", Kokkos::RangePolicy<Space>(0, size()),
+    V out(Kokkos::view_alloc(Exec(), Kokkos::WithoutInitializing, std::string(label)), size());
+    Kokkos::parallel_for("grainstate::sort", Kokkos::RangePolicy<Exec>(0, size()),
                          Permuted<V, IntView>{out, a, perm});
     a = out;
   }
