@@ -355,3 +355,32 @@ TEST(ThreadChoice, FollowsTheFasterTeamSize) {
 }
 
 }  // namespace
+
+namespace {
+
+// A stage that builds its own engine (dilate, shake) with a skin of its own builds the list once, in that
+// engine: the run does not first give the engine it replaces the new skin (a wasted build). Counted by the
+// list build's profiling region, against the same scene with the dilate stage's skin unchanged.
+int g_list_builds = 0;
+void count_list_build(const char* name) { g_list_builds += std::string(name) == "grainstate::neighbors::build"; }
+
+TEST(Run, AStageWithItsOwnEngineAndSkinBuildsTheListOnce) {
+  const auto builds = [](const std::string& dilate_skin) {
+    auto scene = gs::parse_scene("[sample]\nparticles = 60\nsolid_fraction = 0.3\n"
+                                 "[[stages]]\npressure = 1e4\nmax_steps = 100\n"
+                                 "[[stages]]\ntype = \"dilate\"\nfactor = 1.05\n" + dilate_skin,
+                                 "dilate.toml");
+    gs::RunOptions opt;
+    opt.progress = false;
+    g_list_builds = 0;
+    Kokkos::Tools::Experimental::set_push_region_callback(count_list_build);
+    gs::run_scene(scene, opt);
+    Kokkos::Tools::Experimental::set_push_region_callback(nullptr);
+    return g_list_builds;
+  };
+  const int same_skin = builds("");
+  EXPECT_GT(same_skin, 1);
+  EXPECT_EQ(builds("skin = 0.3\n"), same_skin);
+}
+
+}  // namespace
