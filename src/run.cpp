@@ -45,7 +45,8 @@ void finish_stage(run::RunContext& ctx, const StageParams& stage, std::size_t k,
 StageResult run_stage(run::RunContext& ctx, std::size_t k, bool resumed, nlohmann::json& sj) {
   const auto& stage = ctx.scene.stages[k];
   const auto t_stage = run::Clock::now();
-  if (!run::traits_of(stage).builds_engine) {  // the material and skin in force, on the engine the stage steps
+  // the material and skin in force, on the engine the stage steps (a resumed stage's: the checkpoint's)
+  if (resumed || !run::traits_of(stage).builds_engine) {
     ctx.engine->set_material(ctx.material);
     ctx.engine->set_skin(ctx.config.skin);
   }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <string>
 
 #include "grainstate/io.hpp"
@@ -81,6 +82,35 @@ TEST_P(Handover, ResumedAcrossRevokedHandoversIsTheUninterruptedRun) {
   const auto ck = gs::read_checkpoint((part / "checkpoint.h5").string(), &pos);
   EXPECT_EQ(ck.state.step, stop);
   EXPECT_EQ(ck.fire.active, method == "fire") << "the checkpoint must hold the method's state";
+  const auto resumed = gs::testing::run_cli(args(part, {"--resume", (part / "checkpoint.h5").string()}));
+  ASSERT_EQ(resumed.code, 0) << resumed.err;
+  gs::testing::expect_same_run(dir / "whole", part);
+  fs::remove_all(dir);
+}
+
+// A stage that builds its own engine, here a shake with a skin of its own, stopped and resumed: the resumed
+// engine, the checkpoint's, is given the stage's skin as the uninterrupted one was (its later list builds use
+// it), so the resumed run writes the uninterrupted run's log and final state.
+TEST(StageSkin, ShakeWithItsOwnSkinStoppedAndResumedIsTheUninterruptedRun) {
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_shake_skin_resume");
+  const fs::path scene = dir / "shake.toml";
+  {
+    std::ofstream f(scene);
+    f << "[sample]\nfrom = \"" << gs::testing::small_a_state_path() << "\"\n"
+      << "[output]\ncheckpoint_interval = 100\nlog_interval = 100\n"
+      << "[[stages]]\ntype = \"shake\"\nvelocity = 2.0\ncollisions_per_particle = 1000\nmax_steps = 1500\n"
+      << "skin = 0.02\n";
+  }
+  const auto args = [&](const fs::path& out, const std::vector<std::string>& extra) {
+    std::vector<std::string> a = {"run", scene.string(), "--out", out.string(), "--backend", "serial", "--quiet"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  ASSERT_EQ(gs::testing::run_cli(args(dir / "whole", {})).code, 0);
+  const std::int64_t stop = gs::testing::small_a_state().state.step + 300;
+  const fs::path part = dir / "part";
+  const auto stopped = gs::testing::run_cli(args(part, {"--stop-after", std::to_string(stop)}));
+  ASSERT_EQ(stopped.code, 4) << stopped.err;
   const auto resumed = gs::testing::run_cli(args(part, {"--resume", (part / "checkpoint.h5").string()}));
   ASSERT_EQ(resumed.code, 0) << resumed.err;
   gs::testing::expect_same_run(dir / "whole", part);

@@ -32,10 +32,11 @@ TEST(ProcedureA, SmallSampleReachesRandomClosePacking) {
   EXPECT_LE(j["backbone_force_ratio"].get<double>(), 1e-4);
   // physics.md: Reuss <= Voigt for the bulk modulus bounds
   EXPECT_LE(j["bulk_reuss"].get<double>(), j["bulk_voigt"].get<double>());
-  // given no thread count, the steps ran on the team sizes the engine picked: every step counted once
+  // given no thread count, the steps ran on the team sizes the engine picked ("0": outside sessions, e.g. on a
+  // GPU): every step counted once
   std::int64_t counted = 0;
   for (const auto& [threads, steps] : j["steps_by_threads"].items()) {
-    EXPECT_GE(std::stoi(threads), 1) << "every step in a session";
+    EXPECT_GE(std::stoi(threads), 0) << threads;
     counted += steps.get<std::int64_t>();
   }
   EXPECT_EQ(counted, j["steps"].get<std::int64_t>());

@@ -6,9 +6,9 @@
 //                       keys of the summary's stage entry go into `entry`;
 //   end_text(reached)   the words of the progress line at its end;
 //   measured            whether its summary entry carries the measurements of its final state;
-//   builds_engine       whether it runs on an engine it builds from ctx's configuration (resumed: on the
-//                       checkpoint's, which it built), so that the live engine's material and skin are not the
-//                       run's to set before it.
+//   builds_engine       whether, from its start, it runs on an engine it builds from ctx's configuration, so
+//                       that the live engine's material and skin are not the run's to set before it (a
+//                       resumed stage runs on the checkpoint's engine, which the run sets).
 // stage_of(params) gives the type of a stage's kind.
 #include <cstdint>
 #include <variant>

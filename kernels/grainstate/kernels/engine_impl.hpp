@@ -193,18 +193,27 @@ class EngineImpl final : public Engine {
         if (!report_.finite || (stepped && ++k == n)) return;
       }
     };
-    while (k < n) {
-      reserve_partials();
-      session_.run("grainstate::steps", moves, team);
-      if (!drifted || !report_.finite) break;
-      rebuild();
+    try {
+      while (k < n) {
+        reserve_partials();
+        session_.run("grainstate::steps", moves, team);
+        if (!drifted || !report_.finite) break;
+        rebuild();
+      }
+    } catch (...) {  // (a list build that finds the cell too small): the steps run so far still count
+      end_advance(first_step, timer.seconds(), choose);
+      throw;
     }
+    end_advance(first_step, timer.seconds(), choose);
+    return report_;
+  }
+  // The advance's steps into the tally of its team size and (choose) ThreadChoice; no team from here on.
+  void end_advance(std::int64_t first_step, double seconds, bool choose) {
     const std::int64_t ran = report_.step - first_step;
-    if (choose) choice_.record(timer.seconds(), ran);
+    if (choose) choice_.record(seconds, ran);
     report_.threads = team_;
     steps_by_threads_[team_] += ran;
     team_ = 0;
-    return report_;
   }
   const std::vector<std::int64_t>& steps_by_threads() const override { return steps_by_threads_; }
 
@@ -244,8 +253,8 @@ class EngineImpl final : public Engine {
 
   // Builds the list (and, when due and allowed, sorts the particles: only where the forces are evaluated
   // next); a frictional engine carries its tangential history over to the new slots by pair. Between the
-  // sessions of an advance on a team of one (StepThreads::Fastest), on one thread (Alone): a launch of a host
-  // backend waits for every thread, a busy one too, and every backend builds the same list.
+  // sessions of an advance on a team of one, on one thread (Alone, where Kokkos has the Serial backend): a
+  // launch of a host backend waits for every thread, a busy one too, and every backend builds the same list.
   enum class Sorting { WhenDue, Never };
   void rebuild(Sorting sorting = Sorting::WhenDue) {
     Kokkos::Timer t;
