@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "grainstate/kernels/allocation.hpp"
 #include "grainstate/kernels/rows.hpp"
 #include "grainstate/kernels/state.hpp"
 
@@ -23,8 +24,8 @@ struct TangentialHistory {
   // Zeroed by Exec.
   template <class Exec = typename MemSpace::execution_space>
   static TangentialHistory allocate(std::size_t slots) {
-    return {Force(Kokkos::view_alloc(Exec(), std::string("grainstate::history::force")), slots),
-            Overlap(Kokkos::view_alloc(Exec(), std::string("grainstate::history::overlap")), slots)};
+    return {Force(zeroed_on<Exec>("grainstate::history::force"), slots),
+            Overlap(zeroed_on<Exec>("grainstate::history::overlap"), slots)};
   }
 };
 
@@ -48,11 +49,8 @@ struct ListRows {
 // A copy of a list's rows, kept across the rebuild that replaces them, made by Exec.
 template <class Exec, class IntView>
 ListRows<IntView> copy_rows(const IntView& offsets, const IntView& neighbors) {
-  const auto alloc = [](const char* label) {
-    return Kokkos::view_alloc(Exec(), Kokkos::WithoutInitializing, std::string(label));
-  };
-  ListRows<IntView> r{IntView(alloc("grainstate::history::old_offsets"), offsets.extent(0)),
-                      IntView(alloc("grainstate::history::old_neighbors"), neighbors.extent(0))};
+  ListRows<IntView> r{IntView(unset_on<Exec>("grainstate::history::old_offsets"), offsets.extent(0)),
+                      IntView(unset_on<Exec>("grainstate::history::old_neighbors"), neighbors.extent(0))};
   Kokkos::deep_copy(Exec(), r.offsets, offsets);
   Kokkos::deep_copy(Exec(), r.neighbors, neighbors);
   Exec().fence();

@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <type_traits>
 
+#include "grainstate/kernels/allocation.hpp"
 #include "grainstate/kernels/cell_control.hpp"
 #include "grainstate/kernels/contact_history.hpp"
 #include "grainstate/kernels/engine.hpp"
@@ -290,8 +291,7 @@ class EngineImpl final : public Engine {
     if constexpr (kScatter) return;  // no slot rows
     const std::size_t cap = neighbors_.neighbors.extent(0);
     if (output_.slot.extent(0) >= cap) return;
-    output_.slot = decltype(output_.slot)(
-        Kokkos::view_alloc(Exec(), Kokkos::WithoutInitializing, std::string("grainstate::slots::output")), cap);
+    output_.slot = decltype(output_.slot)(unset_on<Exec>("grainstate::slots::output"), cap);
   }
 
   // Never at the first build: until then particle indices are the caller's, in which a state's contact list
@@ -304,8 +304,7 @@ class EngineImpl final : public Engine {
   // indices; returns the permutation (new i = old perm(i)).
   template <class Exec>
   IntView sort_particles() {
-    IntView perm(Kokkos::view_alloc(Exec(), Kokkos::WithoutInitializing, std::string("grainstate::sort::perm")),
-                 particles_.size());
+    IntView perm(unset_on<Exec>("grainstate::sort::perm"), particles_.size());
     Kokkos::deep_copy(Exec(), perm, Kokkos::subview(neighbors_.bin_order(), std::make_pair(0, particles_.size())));
     Exec().fence();
     particles_.template permute<Exec>(perm);

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "grainstate/kernels/allocation.hpp"
 #include "grainstate/kernels/cell.hpp"
 #include "grainstate/kernels/errors.hpp"
 #include "grainstate/kernels/profiling.hpp"
@@ -172,16 +173,15 @@ class NeighborList {
   void bin_particles(const Vectors& x, const Cell& cell, const Bins& nb) {
     const int n = static_cast<int>(x.extent(0));
     const int nbins = nb[0] * nb[1] * nb[2];
-    const auto alloc = [](const char* label) { return Kokkos::view_alloc(Exec(), std::string(label)); };
     if (static_cast<int>(bin_count_.extent(0)) < nbins + 1) {
-      bin_count_ = IntView(alloc("grainstate::neighbors::bin_count"), nbins + 1);
-      bin_start_ = IntView(alloc("grainstate::neighbors::bin_start"), nbins + 1);
+      bin_count_ = IntView(zeroed_on<Exec>("grainstate::neighbors::bin_count"), nbins + 1);
+      bin_start_ = IntView(zeroed_on<Exec>("grainstate::neighbors::bin_start"), nbins + 1);
     }
     if (static_cast<int>(bin_of_.extent(0)) != n) {
-      bin_of_ = IntView(alloc("grainstate::neighbors::bin_of"), n);
-      bin_items_ = IntView(alloc("grainstate::neighbors::bin_items"), n);
-      offsets = IntView(alloc("grainstate::neighbors::offsets"), n + 1);
-      s_build_ = Kokkos::View<double* [3], memory_space>(alloc("grainstate::neighbors::s_build"), n);
+      bin_of_ = IntView(zeroed_on<Exec>("grainstate::neighbors::bin_of"), n);
+      bin_items_ = IntView(zeroed_on<Exec>("grainstate::neighbors::bin_items"), n);
+      offsets = IntView(zeroed_on<Exec>("grainstate::neighbors::offsets"), n + 1);
+      s_build_ = Kokkos::View<double* [3], memory_space>(zeroed_on<Exec>("grainstate::neighbors::s_build"), n);
     }
     Kokkos::deep_copy(Exec(), bin_count_, 0);
 
@@ -233,8 +233,7 @@ class NeighborList {
     // the previous build's longest row); otherwise a second visit writes the rows.
     const int cap = row_capacity_;
     if (static_cast<std::size_t>(n) * cap > scratch_.extent(0))
-      scratch_ = IntView(Kokkos::view_alloc(Exec(), std::string("grainstate::neighbors::scratch")),
-                         static_cast<std::size_t>(n) * cap);
+      scratch_ = IntView(zeroed_on<Exec>("grainstate::neighbors::scratch"), static_cast<std::size_t>(n) * cap);
     auto scratch = scratch_;
     int longest = 0;
     Kokkos::parallel_reduce(
@@ -252,7 +251,7 @@ class NeighborList {
     Kokkos::deep_copy(Exec(), total, Kokkos::subview(offs, n));
     Exec().fence();
     if (static_cast<int>(neighbors.extent(0)) < total) {
-      neighbors = IntView(Kokkos::view_alloc(Exec(), std::string("grainstate::neighbors::list")), total + total / 8 + 16);
+      neighbors = IntView(zeroed_on<Exec>("grainstate::neighbors::list"), total + total / 8 + 16);
     }
     auto neigh = neighbors;
     const bool from_scratch = longest <= cap;
@@ -304,18 +303,17 @@ class NeighborList {
   template <class Exec>
   void index_slots(int n) {
     using Range = Kokkos::RangePolicy<Exec>;
-    const auto alloc = [](const char* label) { return Kokkos::view_alloc(Exec(), std::string(label)); };
     auto offs = offsets;
     auto neigh = neighbors;
-    if (owner.extent(0) < neighbors.extent(0)) owner = IntView(alloc("grainstate::neighbors::owner"), neighbors.extent(0));
+    if (owner.extent(0) < neighbors.extent(0)) owner = IntView(zeroed_on<Exec>("grainstate::neighbors::owner"), neighbors.extent(0));
     auto own = owner;
     const bool index_incoming = incoming_ == IncomingSlots::Index;
     if (index_incoming) {
       if (in_slots.extent(0) < neighbors.extent(0))
-        in_slots = IntView(alloc("grainstate::neighbors::in_slots"), neighbors.extent(0));
+        in_slots = IntView(zeroed_on<Exec>("grainstate::neighbors::in_slots"), neighbors.extent(0));
       if (static_cast<int>(in_offsets.extent(0)) != n + 1) {
-        in_offsets = IntView(alloc("grainstate::neighbors::in_offsets"), n + 1);
-        in_count_ = IntView(alloc("grainstate::neighbors::in_count"), n + 1);
+        in_offsets = IntView(zeroed_on<Exec>("grainstate::neighbors::in_offsets"), n + 1);
+        in_count_ = IntView(zeroed_on<Exec>("grainstate::neighbors::in_count"), n + 1);
       }
       Kokkos::deep_copy(Exec(), in_count_, 0);
     }

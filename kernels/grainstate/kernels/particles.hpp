@@ -4,6 +4,7 @@
 // never this struct.
 #include <cstdint>
 
+#include "grainstate/kernels/allocation.hpp"
 #include "grainstate/kernels/compat.hpp"
 #include "grainstate/kernels/state.hpp"
 
@@ -62,7 +63,7 @@ struct ParticleViews {
   };
   template <class Exec, class V, class IntView>
   void permuted(V& a, const IntView& perm, const char* label) {
-    V out(Kokkos::view_alloc(Exec(), Kokkos::WithoutInitializing, std::string(label)), size());
+    V out(unset_on<Exec>(label), size());
     Kokkos::parallel_for("grainstate::sort", Kokkos::RangePolicy<Exec>(0, size()),
                          Permuted<V, IntView>{out, a, perm});
     a = out;
