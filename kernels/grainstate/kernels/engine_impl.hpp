@@ -172,8 +172,7 @@ class EngineImpl final : public Engine {
   const StepReport& advance(std::int64_t n) override {
     const bool teams = session_.runs_teams();
     const bool choose = teams && config_.threads == StepThreads::Fastest;
-    const int team = choose ? choice_.threads() : concurrency();
-    team_ = teams ? team : 0;
+    team_ = !teams ? 0 : choose ? choice_.threads() : concurrency();
     const std::int64_t first_step = report_.step;
     const Kokkos::Timer timer;
     std::int64_t k = 0;
@@ -197,7 +196,7 @@ class EngineImpl final : public Engine {
     try {
       while (k < n) {
         reserve_partials();
-        session_.run("grainstate::steps", moves, team);
+        session_.run("grainstate::steps", moves, team_);
         if (!drifted || !report_.finite) break;
         rebuild();
       }

@@ -97,18 +97,22 @@ class StepSession<Space, true> {
     }
     const int all = Space().concurrency();
     if (threads <= 0 || threads > all) threads = all;
-    if (threads == 1) {
-      team_ = 1;
+    board_.size = threads;  // a team of one meets no one (Board::meet)
+    std::exception_ptr error;
+    const auto lead = [&] {  // the leader's part: body, its reductions posted to the team
+      team_ = threads;
       try {
         body();
       } catch (...) {
-        team_ = 0;
-        throw;
+        error = std::current_exception();
       }
       team_ = 0;
+    };
+    if (threads == 1) {
+      lead();
+      if (error) std::rethrow_exception(error);
       return;
     }
-    std::exception_ptr error;
     const auto team = [&](const Member& m) {
       if (m.team_size() != threads) {  // no member may wait for a thread the team lacks
         if (m.team_rank() == 0)
@@ -118,17 +122,10 @@ class StepSession<Space, true> {
         return;
       }
       if (m.team_rank() != 0) return serve(m);
-      team_ = threads;
-      try {
-        body();
-      } catch (...) {
-        error = std::current_exception();
-      }
+      lead();
       board_.job = Job{};
       board_.meet();  // releases the team from serve()
-      team_ = 0;
     };
-    board_.size = threads;
     Kokkos::parallel_for(label, Policy(1, threads), team);
     Kokkos::fence();
     if (error) std::rethrow_exception(error);
@@ -138,11 +135,9 @@ class StepSession<Space, true> {
   // every member has run its share. run must not throw (the kernels' functors do not).
   template <class Run>
   void run_shares(int items, const Run& run) {
-    const Job job{&run_share<Run>, &run, items};
-    if (team_ == 1) return share(0, 1, job);
-    board_.job = job;
+    board_.job = Job{&run_share<Run>, &run, items};
     board_.meet();
-    share(0, team_, job);
+    share(0, team_, board_.job);
     board_.meet();
   }
 
