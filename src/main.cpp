@@ -295,6 +295,13 @@ int export_command(const ExportArgs& a) {
   return 0;
 }
 
+// OMP_NUM_THREADS when it sets a thread count, else 0.
+int omp_num_threads() {
+  const char* env = std::getenv("OMP_NUM_THREADS");
+  const int n = env ? std::atoi(env) : 0;
+  return n > 0 ? n : 0;
+}
+
 // OpenMP thread binding (set before Kokkos starts; OMP_PROC_BIND or OMP_PLACES already in the environment, e.g.
 // a campaign slot's own cores, are kept). A process with a thread per CPU it may use binds them one per core
 // (spread); one with fewer threads is left unbound, since binding would put the first thread of every such
@@ -303,8 +310,7 @@ int export_command(const ExportArgs& a) {
 // core is free.
 void choose_thread_binding(int threads, bool fastest) {
   const int cpus = static_cast<int>(gs::campaign::usable_cpus().size());
-  const char* env = std::getenv("OMP_NUM_THREADS");
-  const int n = threads > 0 ? threads : (env && std::atoi(env) > 0 ? std::atoi(env) : cpus);
+  const int n = threads > 0 ? threads : (omp_num_threads() > 0 ? omp_num_threads() : cpus);
   if (n >= cpus && !fastest) {
     setenv("OMP_PROC_BIND", "spread", 0);
     setenv("OMP_PLACES", "threads", 0);
@@ -314,10 +320,7 @@ void choose_thread_binding(int threads, bool fastest) {
 }
 
 // Whether the user gave a thread count (--threads, or OMP_NUM_THREADS).
-bool thread_count_given(int threads) {
-  const char* env = std::getenv("OMP_NUM_THREADS");
-  return threads > 0 || (env && std::atoi(env) > 0);
-}
+bool thread_count_given(int threads) { return threads > 0 || omp_num_threads() > 0; }
 
 // Kokkos takes its own arguments; we pass only the thread count. Kokkos starts every backend it was built
 // with: a CUDA build needs a usable GPU even for --backend serial. False (and a message) when it cannot start.
