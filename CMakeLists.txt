@@ -19,26 +19,29 @@ set(GRAINSTATE_PREFETCH "auto" CACHE STRING "Host pair loop: prefetch partner ro
 option(GRAINSTATE_SANITIZE "Build every target with AddressSanitizer and UndefinedBehaviorSanitizer (GCC or Clang;
   any undefined behaviour stops the program). For checking, not for production runs." OFF)
 
-set(CMAKE_CXX_STANDARD 17)
-set(CMAKE_CXX_STANDARD_REQUIRED ON)
-set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
-# Kokkos: a user's -DKokkos_ROOT wins (e.g. Kokkos >= 4.7 with CUDA); tools/provision.sh builds one
-# with OpenMP + Serial into $HOME/.cache/grainstate/kokkos-openmp otherwise.
-list(APPEND CMAKE_PREFIX_PATH "$ENV{HOME}/.cache/grainstate/kokkos-openmp")
-if(DEFINED ENV{GRAINSTATE_DEPS})
-  list(APPEND CMAKE_PREFIX_PATH "$ENV{GRAINSTATE_DEPS}/kokkos-openmp")
-endif()
+# Kokkos: -DKokkos_ROOT=PREFIX (tools/setup.sh passes the one tools/provision.sh built, or the user's).
 # No version in find_package: Kokkos' version file accepts only its own major version, and we take 3.4 ... 5.x.
 find_package(Kokkos REQUIRED)
 if(Kokkos_VERSION VERSION_LESS 3.4 OR NOT Kokkos_VERSION VERSION_LESS 6.0)
   message(FATAL_ERROR "grainstate needs Kokkos 3.4 ... 5.x; found ${Kokkos_VERSION} at ${Kokkos_DIR}")
 endif()
-message(STATUS "grainstate: Kokkos ${Kokkos_VERSION} devices: ${Kokkos_DEVICES}")
+# Every target in the C++ standard of the Kokkos found (Kokkos 5 needs C++20; 3.4 and 4.x take C++17), so that
+# the kernels and the host code agree on every inline definition they share.
+set(GS_CXX_STANDARD 17)
+if(Kokkos_CXX_STANDARD MATCHES "^[0-9]+$" AND Kokkos_CXX_STANDARD GREATER 17)
+  set(GS_CXX_STANDARD ${Kokkos_CXX_STANDARD})
+elseif(NOT Kokkos_VERSION VERSION_LESS 5.0)
+  set(GS_CXX_STANDARD 20)
+endif()
+set(CMAKE_CXX_STANDARD ${GS_CXX_STANDARD})
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+message(STATUS "grainstate: Kokkos ${Kokkos_VERSION} devices: ${Kokkos_DEVICES}, C++${GS_CXX_STANDARD}")
 # sqrt never sets errno (nothing reads it), so it compiles to one instruction; no contraction into fused
 # multiply-adds, so a kernel inlined into two backends' launch code rounds the same way in both (trajectories
 # are bitwise the same on every backend, tested). GRAINSTATE_NATIVE (host-only builds with GCC or Clang)

@@ -336,8 +336,14 @@ bool start_kokkos(std::optional<Kokkos::ScopeGuard>& kokkos, std::vector<std::st
   try {
     kokkos.emplace(kargc, kargv.data());
   } catch (const std::exception& e) {
-    fmt::print(stderr, "error: cannot start Kokkos {}.{}.{}: {}\n", KOKKOS_VERSION / 10000, KOKKOS_VERSION / 100 % 100,
-               KOKKOS_VERSION % 100, e.what());
+#ifdef KOKKOS_ENABLE_CUDA
+    const char* why = " (this build runs on a CUDA GPU and needs a usable one even for the host backends; a host "
+                      "build, tools/setup.sh without GRAINSTATE_CUDA, runs without)";
+#else
+    const char* why = "";
+#endif
+    fmt::print(stderr, "error: cannot start Kokkos {}.{}.{}{}: {}\n", KOKKOS_VERSION / 10000, KOKKOS_VERSION / 100 % 100,
+               KOKKOS_VERSION % 100, why, e.what());
     return false;
   }
   return true;
@@ -378,13 +384,13 @@ int main(int argc, char** argv) {
       scene = read_run_scene(run_args);
       run_args.fastest_threads = !thread_count_given(threads);
     }
-    if (!start_kokkos(kokkos, kargs, threads, *run && run_args.fastest_threads)) return 1;
-    if (*backends) {
+    if (*backends) {  // what the build holds: Kokkos need not start (a CUDA build lists cuda without a GPU)
       for (const auto& b : gs::available_backends()) std::cout << b << "\n";
       std::cout << gs::build_features().summary() << "\n";  // the CPU and the host fast path's choices
       std::cout << "campaigns across MPI ranks: " << (gs::campaign::built_with_mpi() ? "yes" : "no") << "\n";
       return 0;
     }
+    if (!start_kokkos(kokkos, kargs, threads, *run && run_args.fastest_threads)) return 1;
     if (*analyze) return analyze_command(analyze_args);
     if (*export_lammps) return export_command(export_args);
     if (*moduli) return moduli_command(moduli_args);

@@ -26,9 +26,11 @@ gs_compile_on_host(grainstate_tests DEVICE test_main.cpp test_contact_law.cpp te
 target_include_directories(grainstate_tests PRIVATE ${HDF5_C_INCLUDE_DIRS})  # to edit state files in tests
 include(GoogleTest)
 # Discovery runs the test binary, which initialises Kokkos: a CUDA build discovers its tests when ctest runs
-# (on the GPU machine), not after the build (which may happen where there is no GPU).
+# (on the GPU machine), not after the build (which may happen where there is no GPU); so does a build whose
+# binaries do not run where they are built (GRAINSTATE_DISCOVER_AT_TEST, e.g. tools/kokkos_headers_check.sh).
+option(GRAINSTATE_DISCOVER_AT_TEST "discover the GoogleTest cases when ctest runs, not after the build" OFF)
 set(GS_DISCOVERY)
-if(GS_NVCC_WRAPPER)
+if(GS_NVCC_WRAPPER OR GRAINSTATE_DISCOVER_AT_TEST)
   set(GS_DISCOVERY DISCOVERY_MODE PRE_TEST)
 endif()
 gtest_discover_tests(grainstate_tests DISCOVERY_TIMEOUT 60 ${GS_DISCOVERY} PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2")

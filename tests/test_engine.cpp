@@ -169,7 +169,9 @@ void count_copy(Kokkos::Tools::SpaceHandle, const char*, const void*, Kokkos::To
 }
 
 bool sessions_form_teams(const std::string& backend) {
+#ifdef KOKKOS_ENABLE_SERIAL
   if (backend == "serial") return gs::StepSession<Kokkos::Serial>::forms_teams();
+#endif
 #ifdef KOKKOS_ENABLE_OPENMP
   if (backend == "openmp") return gs::StepSession<Kokkos::OpenMP>::forms_teams();
 #endif
@@ -287,7 +289,9 @@ void check_sessions() {
 #endif
 }
 
+#ifdef KOKKOS_ENABLE_SERIAL
 TEST(StepSession, SerialDealsOutEveryItemOnceAndRethrows) { check_sessions<Kokkos::Serial>(); }
+#endif
 #ifdef KOKKOS_ENABLE_OPENMP
 TEST(StepSession, OpenMPDealsOutEveryItemOnceAndRethrows) { check_sessions<Kokkos::OpenMP>(); }
 #endif
