@@ -146,6 +146,8 @@ add_library(gs_app
   src/run.cpp
   src/run/blow_up_guard.cpp
   src/run/context.cpp
+  src/run/folder_lock.cpp
+  src/run/interrupt.cpp
   src/run/output_folder.cpp
   src/run/output_schedule.cpp
   src/run/resume_position.cpp

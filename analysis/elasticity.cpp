@@ -6,9 +6,11 @@
 #ifdef GS_HAVE_CHOLMOD
 #include <Eigen/CholmodSupport>
 #endif
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 #include "grainstate/analysis/coordination.hpp"
 #include "grainstate/kernels/contact_formulas.hpp"
@@ -130,9 +132,56 @@ void add_contact(const Snapshot& s, const Contact& k, const StiffnessOptions& op
   ++out.contacts;
 }
 
+#ifdef GS_HAVE_CHOLMOD
+// CHOLMOD's supernodal Cholesky, with its factor's pivots: the squares of L's diagonal.
+struct PivotedLLT : Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> {
+  explicit PivotedLLT(const Eigen::SparseMatrix<double>& a) : Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>>(a) {}
+  std::vector<double> pivots() const {
+    std::vector<double> d;
+    const cholmod_factor* f = m_cholmodFactor;
+    if (f == nullptr || f->xtype != CHOLMOD_REAL) return d;
+    const auto* x = static_cast<const double*>(f->x);
+    if (f->is_super) {  // supernode s: columns super[s] ..; its block of nrow rows, column-major, from px[s]
+      const auto* super = static_cast<const SuiteSparse_long*>(f->super);
+      const auto* pi = static_cast<const SuiteSparse_long*>(f->pi);
+      const auto* px = static_cast<const SuiteSparse_long*>(f->px);
+      if (f->itype != CHOLMOD_LONG) {
+        const auto* super32 = static_cast<const int*>(f->super);
+        const auto* pi32 = static_cast<const int*>(f->pi);
+        const auto* px32 = static_cast<const int*>(f->px);
+        for (std::size_t sn = 0; sn < f->nsuper; ++sn) {
+          const long cols = super32[sn + 1] - super32[sn], rows = pi32[sn + 1] - pi32[sn];
+          for (long j = 0; j < cols; ++j) d.push_back(x[px32[sn] + j * rows + j] * x[px32[sn] + j * rows + j]);
+        }
+        return d;
+      }
+      for (std::size_t sn = 0; sn < f->nsuper; ++sn) {
+        const long cols = super[sn + 1] - super[sn], rows = pi[sn + 1] - pi[sn];
+        for (long j = 0; j < cols; ++j) d.push_back(x[px[sn] + j * rows + j] * x[px[sn] + j * rows + j]);
+      }
+    } else {  // simplicial LL^T: each column's first entry is its diagonal
+      for (std::size_t j = 0; j < f->n; ++j) {
+        const long p = f->itype == CHOLMOD_LONG ? static_cast<const SuiteSparse_long*>(f->p)[j]
+                                                : static_cast<const int*>(f->p)[j];
+        d.push_back(x[p] * x[p]);
+      }
+    }
+    return d;
+  }
+};
+#endif
+
+// The pivots below 1e-8 x the mean diagonal, less the three rigid translations: the network's mechanisms.
+int mechanisms_of(const std::vector<double>& pivots, double mean_diag) {
+  int small = 0;
+  for (double d : pivots)
+    if (d >= -1e-8 * mean_diag && d < 1e-8 * mean_diag) ++small;
+  return std::max(0, small - 3);
+}
+
 // C += Hqe^T X with Hqq X = -Hqe: the strain-strain stiffness the relaxed particle unknowns remove from Hee.
-// Records the solver, and (LDL^T) the negative pivots and the mechanisms (zero pivots less the three
-// translations).
+// Records the solver, the negative pivots (LDL^T) and the mechanisms (zero pivots less the three translations;
+// a mechanism's pivot is the regularisation, 1e-10 x the mean diagonal, in either factorisation).
 void add_relaxation(const Eigen::SparseMatrix<double>& Hqq, const Eigen::MatrixXd& Hqe, const StiffnessOptions& opt,
                     double mean_diag, Eigen::Matrix<double, 6, 6>& C, ElasticModuli& out) {
   const int nq = static_cast<int>(Hqq.rows());
@@ -141,12 +190,12 @@ void add_relaxation(const Eigen::SparseMatrix<double>& Hqq, const Eigen::MatrixX
 #ifdef GS_HAVE_CHOLMOD
   if (opt.solver == StiffnessOptions::Solver::Auto) {
     // supernodal Cholesky: fails (not positive definite) when prestress destabilises the network
-    Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> llt(Hqq);
+    PivotedLLT llt(Hqq);
     if (llt.info() == Eigen::Success) {
       X = llt.solve(-Hqe);
       solved = llt.info() == Eigen::Success;
       out.solver = "cholmod-supernodal-llt";
-      out.mechanisms = -1;  // not counted by this factorisation
+      out.mechanisms = mechanisms_of(llt.pivots(), mean_diag);
     }
   }
 #endif
@@ -155,12 +204,9 @@ void add_relaxation(const Eigen::SparseMatrix<double>& Hqq, const Eigen::MatrixX
     if (ldlt.info() != Eigen::Success)
       throw std::runtime_error("elastic_moduli: the stiffness matrix could not be factorised");
     const Eigen::VectorXd D = ldlt.vectorD();
-    int small = 0;
-    for (int q = 0; q < nq; ++q) {
+    for (int q = 0; q < nq; ++q)
       if (D(q) < -1e-8 * mean_diag) ++out.negative_pivots;
-      else if (D(q) < 1e-8 * mean_diag) ++small;
-    }
-    out.mechanisms = std::max(0, small - 3);
+    out.mechanisms = mechanisms_of(std::vector<double>(D.data(), D.data() + nq), mean_diag);
     X = ldlt.solve(-Hqe);
     if (ldlt.info() != Eigen::Success) throw std::runtime_error("elastic_moduli: the solve failed");
     out.solver = "eigen-simplicial-ldlt";

@@ -4,11 +4,17 @@
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <optional>
 #include <vector>
+
+#include <fcntl.h>
+#include <unistd.h>
 
 #include "grainstate/io.hpp"
 
@@ -379,19 +385,98 @@ void write_state_groups(hid_t file, const Snapshot& s, const StateFileInfo& info
   }
 }
 
-// Creates `path`.tmp, lets `fill` write into it, flushes and renames it into place.
+// Writes `bytes` to `path`.tmp, syncs it and renames it into place; on any failure the .tmp is removed and IoError
+// names `path` (a file at `path` before stays as it was).
+void write_file_atomically(const std::string& path, const std::vector<unsigned char>& bytes) {
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw IoError(fmt::format("cannot create '{}': {}", tmp, std::strerror(errno)));
+  std::size_t done = 0;
+  int err = 0;
+  while (done < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      err = n < 0 ? errno : ENOSPC;
+      break;
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (err == 0 && ::fsync(fd) != 0) err = errno;
+  if (::close(fd) != 0 && err == 0) err = errno;
+  std::error_code ec;
+  if (err == 0) std::filesystem::rename(tmp, path, ec);
+  if (err != 0 || ec) {
+    std::filesystem::remove(tmp);
+    throw IoError(fmt::format("writing '{}' failed: {}", path, err != 0 ? std::strerror(err) : ec.message()));
+  }
+}
+
+// The file's own checksum, in its HDF5 user block (the first kUserBlock bytes, which HDF5 leaves to the
+// application): the magic line, then the FNV-1a of every byte after the block, in hex. The reader verifies it
+// before HDF5 parses anything, so a corrupted file is refused with a message rather than handed to a parser that
+// may crash on it. Files without it (written before it existed) are read as before.
+constexpr std::size_t kUserBlock = 512;
+constexpr const char* kFileChecksumMagic = "grainstate file checksum fnv1a64 ";
+
+// The file's bytes: the user block with the checksum of `image`, then `image` (HDF5's image of a file created
+// with a user block begins at its superblock).
+std::vector<unsigned char> with_file_checksum(const std::vector<unsigned char>& image) {
+  const std::string line = fmt::format("{}{:016x}\n", kFileChecksumMagic, checksum(image.data(), image.size()));
+  std::vector<unsigned char> bytes;
+  bytes.reserve(kUserBlock + image.size());
+  bytes.assign(line.begin(), line.end());
+  bytes.resize(kUserBlock, 0);
+  bytes.insert(bytes.end(), image.begin(), image.end());
+  return bytes;
+}
+
+// A file that begins with HDF5's signature has no user block: one written before the checksum existed, read as
+// before. Any other must begin with the checksum line, and its bytes must match it.
+void verify_file_checksum(const std::string& path) {
+  static const std::string kHdf5Signature("\x89HDF\r\n\x1a\n", 8);
+  std::ifstream in(path, std::ios::binary);
+  std::string head(kUserBlock, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(kUserBlock));
+  if (in.gcount() < static_cast<std::streamsize>(kUserBlock) || head.compare(0, 8, kHdf5Signature) == 0) return;
+  const std::string magic = kFileChecksumMagic;
+  const std::string rest((std::istreambuf_iterator<char>(in)), {});
+  const bool stamped = head.compare(0, magic.size(), magic) == 0;
+  if (!stamped || head.compare(magic.size(), 17,
+                               fmt::format("{:016x}\n", checksum(reinterpret_cast<const unsigned char*>(rest.data()),
+                                                                 rest.size()))) != 0)
+    throw IoError(fmt::format("state file '{}': {}", path,
+                              stamped ? "the file's checksum does not match its bytes: the file is corrupt, cut short "
+                                        "or changed by another program since grainstate wrote it"
+                                      : "not a grainstate file, or corrupt (it begins with neither HDF5's signature "
+                                        "nor grainstate's checksum)"));
+}
+
+// Builds the HDF5 file in memory (the core driver, no backing store), lets `fill` write into it, then writes its
+// image, stamped with its checksum, with write_file_atomically: HDF5 itself never writes to disk, so a full disk
+// or a file size limit is one checked write error, never a half-closed HDF5 file.
 template <class Fill>
 void write_atomically(const std::string& path, Fill&& fill) {
   quiet_hdf5();
-  const std::string tmp = path + ".tmp";
+  std::vector<unsigned char> image;
   {
-    Handle file{H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose};
-    if (file < 0) throw IoError(fmt::format("cannot create '{}'", tmp));
+    const Handle fapl{H5Pcreate(H5P_FILE_ACCESS), H5Pclose};
+    check(fapl < 0 ? -1 : H5Pset_fapl_core(fapl, 1 << 20, 0), "HDF5 in-memory file for " + path);
+    const Handle fcpl{H5Pcreate(H5P_FILE_CREATE), H5Pclose};
+    check(fcpl < 0 ? -1 : H5Pset_userblock(fcpl, kUserBlock), "HDF5 user block for " + path);
+    const std::string name = path + " (in memory)";  // never the name of a file HDF5 has open
+    Handle file{H5Fcreate(name.c_str(), H5F_ACC_TRUNC, fcpl, fapl), H5Fclose};
+    if (file < 0) throw IoError(fmt::format("cannot build the HDF5 file '{}' in memory", path));
     fill(static_cast<hid_t>(file));
     seal_attributes(file);
-    check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + tmp);
+    check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + path);
+    const ssize_t size = H5Fget_file_image(file, nullptr, 0);
+    if (size <= 0) throw IoError(fmt::format("cannot take the image of the HDF5 file '{}'", path));
+    image.resize(static_cast<std::size_t>(size));
+    if (H5Fget_file_image(file, image.data(), image.size()) != size)
+      throw IoError(fmt::format("cannot take the image of the HDF5 file '{}'", path));
   }
-  std::filesystem::rename(tmp, path);
+  write_file_atomically(path, with_file_checksum(image));
 }
 
 std::vector<double> flat(const std::vector<Vec3d>& v) {
@@ -665,6 +750,7 @@ namespace {
 hid_t open_state(const std::string& path) {
   quiet_hdf5();
   if (!std::filesystem::exists(path)) throw IoError(fmt::format("state file '{}' does not exist", path));
+  verify_file_checksum(path);
   if (H5Fis_hdf5(path.c_str()) <= 0)
     throw IoError(fmt::format("state file '{}' is not a readable HDF5 file (truncated or corrupt?)", path));
   Handle file{H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose};

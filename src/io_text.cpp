@@ -13,13 +13,17 @@ namespace gs {
 
 void write_text_file(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
+  std::error_code ec;
   {
     std::ofstream out(tmp, std::ios::binary);
     if (!out) throw IoError(fmt::format("cannot write '{}'", tmp));
     out << text;
-    if (!out) throw IoError(fmt::format("write to '{}' failed", tmp));
+    out.close();  // the last buffer goes out here: a full disk shows now
+    if (!out) {
+      std::filesystem::remove(tmp, ec);
+      throw IoError(fmt::format("writing '{}' failed (disk full or file size limit?)", path));
+    }
   }
-  std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::filesystem::remove(tmp);
@@ -53,13 +57,14 @@ std::size_t rows_to_keep(const std::string& text, std::size_t fields, std::int64
 }
 }  // namespace
 
-CsvLog::CsvLog(const std::string& path, const std::vector<std::string>& columns, bool append) {
+CsvLog::CsvLog(const std::string& path, const std::vector<std::string>& columns, bool append) : path_(path) {
   const bool header = !append || !std::filesystem::exists(path);
   f_ = std::fopen(path.c_str(), append ? "a" : "w");
   if (!f_) throw IoError(fmt::format("cannot write '{}'", path));
   if (header) write_header(f_, columns);
 }
-CsvLog::CsvLog(const std::string& path, const std::vector<std::string>& columns, std::int64_t last_step) {
+CsvLog::CsvLog(const std::string& path, const std::vector<std::string>& columns, std::int64_t last_step)
+    : path_(path) {
   std::size_t keep = 0;
   if (std::ifstream in{path, std::ios::binary}) {
     const std::string text((std::istreambuf_iterator<char>(in)), {});
@@ -77,9 +82,18 @@ void CsvLog::row(const std::vector<double>& values) {
   if (!f_) return;
   for (std::size_t k = 0; k < values.size(); ++k) std::fprintf(f_, "%s%.10g", k ? "," : "", values[k]);
   std::fprintf(f_, "\n");
+  check();
 }
 void CsvLog::flush() {
-  if (f_) std::fflush(f_);
+  if (!f_) return;
+  std::fflush(f_);
+  check();
+}
+void CsvLog::check() {
+  if (!std::ferror(f_)) return;
+  std::fclose(f_);  // nothing more is written: a resume cuts the log back to its checkpoint's last whole row
+  f_ = nullptr;
+  throw IoError(fmt::format("writing '{}' failed (disk full or file size limit?)", path_));
 }
 
 }  // namespace gs

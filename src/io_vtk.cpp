@@ -39,8 +39,16 @@ void write_atomic(Data* data, const std::string& path) {
   w->SetInputData(data);
   w->SetDataModeToAppended();
   w->EncodeAppendedDataOff();
-  if (w->Write() != 1) throw IoError(fmt::format("cannot write VTK file '{}'", tmp));
-  std::filesystem::rename(tmp, path);
+  std::error_code ec;
+  if (w->Write() != 1 || w->GetErrorCode() != 0) {
+    std::filesystem::remove(tmp, ec);
+    throw IoError(fmt::format("writing VTK file '{}' failed (disk full or file size limit?)", path));
+  }
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw IoError(fmt::format("cannot write VTK file '{}': {}", path, ec.message()));
+  }
 }
 
 }  // namespace

@@ -7,20 +7,28 @@
 //   grainstate backends
 //   grainstate campaign CAMPAIGN.toml --out DIR [--jobs J] [--threads T] / grainstate report DIR (docs/campaign.md)
 // Exit codes: 0 success, 1 bad input (scene, options, files; a usage error too), 2 the run failed (blow-up, a cell
-// squeezed below twice the interaction range), 3 internal error, 4 stopped by run --stop-after (resumable).
+// squeezed below twice the interaction range), 3 internal error, 4 stopped by run --stop-after, SIGINT or SIGTERM
+// with a checkpoint (resumable).
 #include <CLI/CLI.hpp>
 #include <Kokkos_Core.hpp>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <csignal>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <optional>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include "campaign/cli.hpp"
 #include "campaign/schedule.hpp"
+#include "run/folder_lock.hpp"
+#include "run/interrupt.hpp"
 #include "run/output_folder.hpp"
 #include "scene/compare.hpp"
 #include "grainstate/io.hpp"
@@ -72,6 +80,7 @@ struct RunArgs {
   bool quiet = false, overwrite = false;
   std::int64_t stop_after = -1;
   bool fastest_threads = false;  // no thread count given: the engine picks how many of them step
+  int usable_cpus = 0;           // the CPUs the process may use, read before Kokkos binds its threads
 };
 CLI::App* add_run(CLI::App& app, RunArgs& a, int& threads) {
   auto* run = app.add_subcommand("run", "run a scene file");
@@ -81,8 +90,9 @@ CLI::App* add_run(CLI::App& app, RunArgs& a, int& threads) {
   run->add_option("--backend", a.backend, "serial | openmp | cuda | default (overrides numerics.backend)");
   run->add_flag("--quiet,-q", a.quiet, "no progress lines");
   run->add_option("--threads", threads,
-                  "host threads for the OpenMP backend (default: OMP_NUM_THREADS, else every usable CPU, of which "
-                  "the steps use as many as run them fastest, measured as the run goes)");
+                  "host threads for the OpenMP backend, 1 ... 512 (default: OMP_NUM_THREADS, else every usable CPU, "
+                  "of which the steps use as many as run them fastest, measured as the run goes)")
+      ->check(CLI::Range(1, gs::kMaxThreads));
   run->add_option("--resume", a.resume,
                   "continue an interrupted run of the same scene from its checkpoint (DIR/checkpoint.h5), bit for bit "
                   "on the same backend and thread count");
@@ -170,8 +180,14 @@ gs::Scene read_run_scene(const RunArgs& a) {
 
 int run_command(const RunArgs& a, const gs::Scene& scene) {
   check_backend(a.backend.empty() ? scene.numerics.backend : a.backend, a.backend.empty());
-  check_out_dir_is_free(a);
+  if (!a.resume.empty() && !inside(a.resume, a.out_dir))
+    throw gs::SceneError(fmt::format(
+        "--resume '{}' continues the run in its own folder, and --out '{}' is another: give --out {} (to continue "
+        "a copy, copy the whole folder first)",
+        a.resume, a.out_dir, std::filesystem::path(a.resume).parent_path().string()));
   if (!a.resume.empty()) check_resumed_scene(a.resume, scene);
+  const gs::run::FolderLock lock(a.out_dir, "grainstate run " + a.scene_path);
+  check_out_dir_is_free(a);
   gs::RunOptions opt;
   opt.out_dir = a.out_dir;
   opt.progress = !a.quiet;
@@ -179,7 +195,10 @@ int run_command(const RunArgs& a, const gs::Scene& scene) {
   opt.resume = a.resume;
   opt.overwrite = a.overwrite;
   opt.stop_after = a.stop_after;
+  opt.interrupt = gs::run::stop_on_interrupt(
+      "\ngrainstate: stopping at the next check with a checkpoint (signal again to end at once)\n");
   opt.threads = a.fastest_threads ? gs::StepThreads::Fastest : gs::StepThreads::All;
+  opt.max_team = a.usable_cpus;
   const auto res = gs::run_scene(scene, opt);
   fmt::print("{}: phi {:.4f}  z* {:.3f}  x0 {:.2f} %  P {:.4g} Pa  equilibrium {}  steps {}  {:.1f} s\n",
              scene.name, res.measurements.solid_fraction, res.measurements.backbone.z_star,
@@ -259,6 +278,11 @@ int moduli_command(const ModuliArgs& a) {
   so.min_contacts = gs::backbone_min_contacts(sm.material.friction);
   const auto meas = gs::analysis::measure(snap, so.min_contacts);
   const auto m = gs::analysis::elastic_moduli(snap, so, meas);
+  if (m.mechanisms > 0 || m.negative_pivots > 0)
+    fmt::print(stderr,
+               "warning: '{}' is not a rigid network ({} mechanisms, {} negative pivots of its stiffness matrix): "
+               "its moduli are not elastic moduli (a state out of equilibrium, or with too few contacts)\n",
+               a.path, m.mechanisms, m.negative_pivots);
   auto j = gs::moduli_json(m, so);
   j["state"] = a.path;
   j["pressure"] = meas.pressure;
@@ -266,6 +290,10 @@ int moduli_command(const ModuliArgs& a) {
   j["z_star"] = meas.backbone.z_star;
   j["rattler_fraction"] = meas.backbone.rattler_fraction;
   if (a.probe) {
+    if (meas.contacts == 0)
+      throw gs::IoError(fmt::format("moduli --probe: '{}' has no contacts, so nothing to probe (a state of a gas or "
+                                    "of separated beads)",
+                                    a.path));
     gs::MaterialParams pm = sm.material;
     // a frictionless state probed with tangential stiffness: friction too large to slide
     if (so.tangential && !sm.frictional_state) pm.friction = 1e3;
@@ -288,18 +316,42 @@ CLI::App* add_export(CLI::App& app, ExportArgs& a) {
   return export_lammps;
 }
 int export_command(const ExportArgs& a) {
-  if (std::filesystem::is_directory(a.out))
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const auto st = fs::symlink_status(a.out, ec);
+  if (fs::is_directory(st))
     throw gs::IoError(fmt::format("'{}' is a folder: give the LAMMPS data file to write", a.out));
+  // the file is written beside DEST and renamed over it: only a regular file (or nothing) may be replaced
+  if (fs::exists(st) && !fs::is_regular_file(st))
+    throw gs::IoError(fmt::format("'{}' exists and is not a regular file (a {}): give the path of a data file to "
+                                  "write",
+                                  a.out, fs::is_symlink(st) ? "symbolic link" : "device, FIFO or socket"));
   gs::write_lammps_data(a.out, gs::read_state(a.in));
   fmt::print("wrote {} ({})\n", a.out, "atom_style sphere; read_data it in LAMMPS");
   return 0;
 }
 
-// OMP_NUM_THREADS when it sets a thread count, else 0.
+// The CPUs this process may run threads on: its affinity mask; where OpenMP bound the calling thread when the
+// program started (OMP_PROC_BIND in the environment, e.g. a user's shell or a parent process), the places OpenMP
+// made of the mask before it bound it.
+int process_cpus() {
+  int n = static_cast<int>(gs::campaign::usable_cpus().size());
+#ifdef _OPENMP
+  n = std::max(n, omp_get_num_places());
+#endif
+  return n;
+}
+
+// OMP_NUM_THREADS when it sets a thread count (its first entry), else 0; a count outside 1 ... kMaxThreads is bad
+// input.
 int omp_num_threads() {
   const char* env = std::getenv("OMP_NUM_THREADS");
-  const int n = env ? std::atoi(env) : 0;
-  return n > 0 ? n : 0;
+  if (env == nullptr || *env == '\0') return 0;
+  char* end = nullptr;
+  const long n = std::strtol(env, &end, 10);
+  if (end == env || (*end != '\0' && *end != ',') || n < 1 || n > gs::kMaxThreads)
+    throw gs::SceneError(fmt::format("OMP_NUM_THREADS='{}' is not a thread count of 1 ... {}", env, gs::kMaxThreads));
+  return static_cast<int>(n);
 }
 
 // OpenMP thread binding (set before Kokkos starts; OMP_PROC_BIND or OMP_PLACES already in the environment, e.g.
@@ -308,10 +360,17 @@ int omp_num_threads() {
 // process (one-thread runs side by side, MPI ranks of a campaign) on the same CPU. So is a run whose steps
 // pick their number of threads (`fastest`): its first thread steps alone when that is fastest, on whichever
 // core is free.
+// More threads than CPUs are left unbound too, and a warning says that the steps use only as many of them as there
+// are CPUs (RunOptions::max_team).
 void choose_thread_binding(int threads, bool fastest) {
-  const int cpus = static_cast<int>(gs::campaign::usable_cpus().size());
+  const int cpus = process_cpus();
   const int n = threads > 0 ? threads : (omp_num_threads() > 0 ? omp_num_threads() : cpus);
-  if (n >= cpus && !fastest) {
+  if (n > cpus)
+    fmt::print(stderr,
+               "warning: {} threads on {} usable CPU(s): the steps run on {} of them (more threads than CPUs would "
+               "only wait for each other)\n",
+               n, cpus, cpus);
+  if (n == cpus && !fastest) {
     setenv("OMP_PROC_BIND", "spread", 0);
     setenv("OMP_PLACES", "threads", 0);
   } else {
@@ -352,12 +411,16 @@ bool start_kokkos(std::optional<Kokkos::ScopeGuard>& kokkos, std::vector<std::st
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A file size limit (ulimit -f) makes a write fail with EFBIG, reported with the file's name, rather than end
+  // the process by SIGXFSZ.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App app{"grainstate: dense sphere packings by DEM (Hertz-Mindlin, periodic stress-controlled cell)"};
   app.require_subcommand(1);
   int threads = 0;
   app.add_option("--threads", threads,
-                 "host threads for the OpenMP backend (default: OMP_NUM_THREADS, else every usable CPU; run: the steps "
-                 "use as many of them as run them fastest)");
+                 "host threads for the OpenMP backend, 1 ... 512 (default: OMP_NUM_THREADS, else every usable CPU; "
+                 "run: the steps use as many of them as run them fastest)")
+      ->check(CLI::Range(1, gs::kMaxThreads));
   RunArgs run_args;
   AnalyzeArgs analyze_args;
   ModuliArgs moduli_args;
@@ -383,6 +446,7 @@ int main(int argc, char** argv) {
     if (*run) {
       scene = read_run_scene(run_args);
       run_args.fastest_threads = !thread_count_given(threads);
+      run_args.usable_cpus = process_cpus();
     }
     if (*backends) {  // what the build holds: Kokkos need not start (a CUDA build lists cuda without a GPU)
       for (const auto& b : gs::available_backends()) std::cout << b << "\n";
@@ -409,6 +473,13 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const gs::SimulationError& e) {
     fmt::print(stderr, "error: the run stopped: {}\n", e.what());
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {  // a file or folder the user named cannot be made or read
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    fmt::print(stderr, "error: out of memory (the sample, or the analysis of it, needs more than this machine "
+                       "gives the process)\n");
     return 2;
   } catch (const std::exception& e) {
     fmt::print(stderr, "error: {}\n", e.what());

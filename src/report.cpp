@@ -56,6 +56,7 @@ nlohmann::json moduli_json(const analysis::ElasticModuli& m, const analysis::Sti
           {"unknowns", m.unknowns},
           {"mechanisms", m.mechanisms},
           {"negative_pivots", m.negative_pivots},
+          {"rigid", m.mechanisms == 0 && m.negative_pivots == 0},
           {"sliding_without_tangential_stiffness", m.sliding_free},
           {"seconds", m.seconds},
           {"solver", m.solver},

@@ -360,20 +360,8 @@ Scene parse_scene(const std::string& text, const std::string& origin, const std:
   return s;
 }
 
-constexpr std::uintmax_t kMaxSceneBytes = 4u << 20;
-
 Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw SceneError(fmt::format("scene file '{}' does not exist", path));
-  if (!std::filesystem::is_regular_file(path, ec))
-    throw SceneError(fmt::format("scene file '{}' is not a regular file (a folder or a device?)", path));
-  if (std::filesystem::file_size(path, ec) > kMaxSceneBytes)
-    throw SceneError(fmt::format("scene file '{}' is larger than {} MiB: not a scene", path, kMaxSceneBytes >> 20));
-  std::ifstream in(path);
-  if (!in) throw SceneError(fmt::format("cannot open scene file '{}'", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_scene(ss.str(), path, overrides);
+  return parse_scene(read_toml_file<SceneError>(path, "scene file"), path, overrides);
 }
 
 }  // namespace gs

@@ -19,6 +19,7 @@ add_executable(grainstate_tests
   test_fire.cpp
   test_local_damping.cpp
   test_handover.cpp
+  test_hostile_conditions.cpp
   testing_samples.cpp)
 target_link_libraries(grainstate_tests PRIVATE gs_app gs_campaign GTest::gtest ${HDF5_C_LIBRARIES})
 gs_compile_on_host(grainstate_tests DEVICE test_main.cpp test_contact_law.cpp test_friction.cpp test_neighbors.cpp

@@ -23,6 +23,7 @@ namespace fs = std::filesystem;
 // Writes the attribute `name` (a double or int) of the group `where` of a file.
 template <class T>
 void set_attribute(const std::string& path, const char* where, const char* name, T value) {
+  gs::testing::without_file_checksum(path);
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   ASSERT_GE(f, 0);
   const hid_t obj = H5Oopen(f, where, H5P_DEFAULT);  // (HDF5 1.10 cannot write through H5Aopen_by_name)
@@ -179,6 +180,7 @@ std::string write_frictional_checkpoint(const fs::path& dir) {
   e->advance(50);
   const std::string path = (dir / "checkpoint.h5").string();
   gs::write_checkpoint(path, e->checkpoint(), e->snapshot(), {"[sample]\n", "{}", "A"}, {0, 0, "{}"});
+  gs::testing::without_file_checksum(path);  // the tests edit it in place
   return path;
 }
 
@@ -220,6 +222,43 @@ TEST(CheckpointFile, AFlippedBitInAnyDatasetFailsItsChecksum) {
       EXPECT_NE(err.find("checksum"), std::string::npos) << where[k].first << ": " << err;
     }
   }
+  fs::remove_all(dir);
+}
+
+// The file's own checksum (its user block) refuses any changed byte before HDF5 parses the file (HDF5 1.10
+// crashed on some corrupted attribute messages): a bit flipped anywhere, the checksum line itself changed, the
+// file cut short. The same file without its user block (as older versions wrote it) still reads.
+TEST(CheckpointFile, AnyChangedByteFailsTheFileChecksumBeforeHdf5ReadsIt) {
+  const fs::path dir = gs::testing::fresh_scratch_dir("gs_file_checksum");
+  auto c = gs::testing::squeezed_gas_config("serial");
+  auto e = gs::make_engine(gs::testing::squeezed_gas(100, 5), c);
+  e->advance(20);
+  const std::string good = (dir / "checkpoint.h5").string();
+  gs::write_checkpoint(good, e->checkpoint(), e->snapshot(), {"[sample]\n", "{}", "A"}, {0, 0, "{}"});
+  const std::string original = gs::testing::read_text(good);
+  ASSERT_EQ(original.compare(0, 25, "grainstate file checksum "), 0);
+  std::mt19937_64 rng(5);
+  const std::string bad = (dir / "bad.h5").string();
+  const auto error_with = [&](const std::string& bytes) {
+    std::ofstream(bad, std::ios::binary | std::ios::trunc) << bytes;
+    return error_of([&] { gs::read_checkpoint(bad, nullptr); });
+  };
+  for (int trial = 0; trial < 50; ++trial) {
+    std::string b = original;
+    b[512 + rng() % (b.size() - 512)] ^= static_cast<char>(1u << (rng() % 8));
+    const std::string err = error_with(b);
+    EXPECT_NE(err.find("the file's checksum does not match its bytes"), std::string::npos) << err;
+  }
+  std::string line = original;
+  line[40] = line[40] == '0' ? '1' : '0';  // a digit of the checksum
+  EXPECT_NE(error_with(line).find("checksum does not match"), std::string::npos);
+  std::string foreign = original;
+  foreign[0] = 'X';  // a user block that is not grainstate's
+  EXPECT_NE(error_with(foreign).find("not a grainstate file, or corrupt"), std::string::npos);
+  EXPECT_NE(error_with(original.substr(0, original.size() / 2)).find("checksum does not match"), std::string::npos);
+  EXPECT_EQ(error_with(original), "");
+  gs::testing::without_file_checksum(bad);
+  EXPECT_EQ(error_of([&] { gs::read_checkpoint(bad, nullptr); }), "") << "a file without the user block reads";
   fs::remove_all(dir);
 }
 

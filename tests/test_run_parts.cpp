@@ -107,9 +107,10 @@ TEST(OutputSchedule, ProgressLinesFollowTheClockAndAResumedRunItsMarks) {
   EXPECT_FALSE(s.progress_due(t0 + std::chrono::seconds(4)));
 }
 
-std::string guard_message(const gs::StepReport& r) {
+// The guard of beads of volume `solid` (m^3; the cell of at_rest is 1e-6 m^3).
+std::string guard_message(const gs::StepReport& r, double solid = 0.6e-6) {
   try {
-    gs::run::BlowUpGuard(gs::NumericsParams{}).check("compress", r, kP);
+    gs::run::BlowUpGuard(gs::NumericsParams{}, solid).check("compress", r, kP);
   } catch (const gs::RunError& e) {
     return e.what();
   }
@@ -132,6 +133,12 @@ TEST(BlowUpGuard, NamesTheCauseAndTheKeyToChange) {
   hot.kinetic_energy = 1.0;  // P V = 1e4 Pa x 1e-6 m^3 = 1e-2 J
   EXPECT_NE(guard_message(hot).find("runaway kinetic energy (1 J > 0.01 J = P V)"), std::string::npos)
       << guard_message(hot);
+  // beads whose volume exceeds the cell's (overlaps beyond the Hertz law's range, with numerics.max_overlap
+  // raised past them): a run never reports such a state as an equilibrium
+  EXPECT_NE(guard_message(at_rest(kP), 1.1e-6).find("the beads' volume fills the cell (solid fraction 1.1 >= 1"),
+            std::string::npos)
+      << guard_message(at_rest(kP), 1.1e-6);
+  EXPECT_NE(guard_message(at_rest(kP), at_rest(kP).volume()), "") << "a solid fraction of exactly 1 is no packing either";
 }
 
 gs::run::Unmet worst_at(double ratio) {

@@ -185,6 +185,7 @@ TEST(StateFile, FrictionlessFileWithoutContactHistoryReads) {
   make_touch(s, 0, 3, 1e-8);
   s.contacts.push_back({0, 3, 1e-8, 0.5, {1e-3, 0, 0}, {0.1, 0.2, 0.0}, true});
   auto strip = [](const std::string& path) {
+    gs::testing::without_file_checksum(path);
     const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
     ASSERT_GE(f, 0);
     EXPECT_GE(H5Ldelete(f, "contacts/tangential_force", H5P_DEFAULT), 0);

@@ -292,4 +292,11 @@ void expect_same_run(const std::filesystem::path& a_dir, const std::filesystem::
     for (int k = 0; k < 3; ++k) ASSERT_EQ(a.particles.position[i][k], b.particles.position[i][k]) << "bead " << i;
 }
 
+void without_file_checksum(const std::filesystem::path& path) {
+  const std::string bytes = read_text(path);
+  const std::string magic = "grainstate file checksum ";
+  if (bytes.size() <= 512 || bytes.compare(0, magic.size(), magic) != 0) return;
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes.substr(512);
+}
+
 }  // namespace gs::testing

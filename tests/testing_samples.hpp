@@ -64,6 +64,13 @@ std::vector<Contact> brute_force_contacts(const State& s, double young, double p
 const Snapshot& small_a_state();
 std::string small_a_state_path();  // its state file (made if needed)
 
+// A state or checkpoint file `path` made into the layout grainstate wrote before files carried their own checksum
+// (io_hdf5.cpp): its 512-byte user block, which holds that checksum, removed (HDF5 finds the superblock at the
+// start then). Tests that edit a file in place with HDF5, or flip its bits, to check what the per-dataset and
+// per-attribute checksums and the format versions catch, edit such a file: the file checksum would refuse any
+// edit first.
+void without_file_checksum(const std::filesystem::path& path);
+
 // A path in the temporary folder that no other test process uses (ctest -j runs tests side by side).
 std::filesystem::path scratch_path(const std::string& name);
 // scratch_path(name) made afresh: an empty folder.

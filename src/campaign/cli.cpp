@@ -8,6 +8,10 @@
 #include "campaign/ledger.hpp"
 #include "campaign/report.hpp"
 #include "campaign/schedule.hpp"
+#include "grainstate/io.hpp"
+#include "grainstate/run.hpp"
+#include "run/folder_lock.hpp"
+#include "run/interrupt.hpp"
 
 #ifdef GS_HAVE_MPI
 #include <mpi.h>
@@ -59,7 +63,8 @@ Subcommands::Subcommands(CLI::App& app) {
       ->required();
   campaign_->add_option("--jobs,-j", jobs_, "runs at once on this machine (default: cores / threads)")
       ->check(CLI::NonNegativeNumber);
-  campaign_->add_option("--threads", threads_, "threads per run")->check(CLI::PositiveNumber)->capture_default_str();
+  campaign_->add_option("--threads", threads_, "threads per run, 1 ... 512")
+      ->check(CLI::Range(1, kMaxThreads))->capture_default_str();
   campaign_->add_flag("--quiet,-q", quiet_, "no progress lines");
   campaign_->add_flag("--dry-run,-n", dry_run_, "validate, list the runs and what they start from; write nothing");
   report_ = app.add_subcommand("report", "rebuild a campaign's table.md, table.csv and figures from its runs");
@@ -72,6 +77,12 @@ int Subcommands::execute() const {
   try {
     return campaign_->parsed() ? campaign() : report();
   } catch (const CampaignError& e) {
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  } catch (const IoError& e) {  // the folder cannot be made, or another process holds it
+    fmt::print(stderr, "error: {}\n", e.what());
+    return 1;
+  } catch (const std::filesystem::filesystem_error& e) {
     fmt::print(stderr, "error: {}\n", e.what());
     return 1;
   } catch (const std::exception& e) {
@@ -103,7 +114,7 @@ int Subcommands::campaign() const {
       fmt::print("{}  {}{}\n", r.name, r.scene, r.source < 0 ? "" : "  (from " + plan.runs[r.source].name + ")");
     return 0;
   }
-  std::filesystem::create_directories(plan.out);
+  const run::FolderLock lock(plan.out, "grainstate campaign " + file_);
   Ledger ledger(plan, !quiet_);
   const int skipped = ledger.mark_complete_runs();
   const int jobs = jobs_ > 0 ? jobs_ : std::max(1, static_cast<int>(usable_cpus().size()) / threads_);
@@ -116,9 +127,15 @@ int Subcommands::campaign() const {
   if (mpi.size() > 1) {
     run_mpi_master(&ledger, threads_, mpi.size());
   } else {
-    run_local(ledger, {jobs, threads_});
+    run_local(ledger, {jobs, threads_},
+              run::stop_on_interrupt("\ngrainstate campaign: passing the signal to the runs and waiting for their "
+                                     "checkpoints (signal again to end at once)\n"));
   }
   write_reports(plan.out, quiet_);
+  if (ledger.any_interrupted()) {
+    fmt::print(stderr, "[campaign] interrupted: start the same command again to resume its runs\n");
+    return kExitStopped;
+  }
   return ledger.any_failed() ? 2 : 0;
 }
 

@@ -1,5 +1,7 @@
 #include "campaign/launch.hpp"
 
+#include "run/folder_lock.hpp"
+
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -71,6 +73,8 @@ bool is_complete(const PlannedRun& r) {
 
 LaunchSpec prepare_launch(const PlannedRun& r, const std::string& exe, int threads, std::vector<std::string> env) {
   const fs::path dir(r.dir);
+  // a run still running in DIR (left by a campaign that was killed) keeps its folder: this run fails, naming it
+  { const run::FolderLock in_use(r.dir, "grainstate campaign, readying the folder"); }
   const bool resume = fs::exists(dir / "checkpoint.h5") && !fs::exists(dir / "summary.json") && hash_matches(r);
   if (!resume) fs::remove_all(dir);
   fs::create_directories(dir);
@@ -102,8 +106,14 @@ pid_t spawn_run(const LaunchSpec& s) {
   for (const auto& e : env) envp.push_back(const_cast<char*>(e.c_str()));
   argv.push_back(nullptr);
   envp.push_back(nullptr);
+  // the run in a process group of its own: a Ctrl-C on the terminal reaches the campaign, which passes it on once
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&attr, 0);
   pid_t pid = 0;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), envp.data());
+  const int rc = posix_spawn(&pid, argv[0], &fa, &attr, argv.data(), envp.data());
+  posix_spawnattr_destroy(&attr);
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) throw std::runtime_error(fmt::format("cannot start '{}': {}", s.argv[0], std::strerror(rc)));
   return pid;

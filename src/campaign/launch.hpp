@@ -19,6 +19,9 @@ struct LaunchSpec {
 nlohmann::json to_json(const LaunchSpec& s);
 LaunchSpec launch_from_json(const nlohmann::json& j);
 
+// The exit code of a run stopped with a checkpoint (--stop-after, SIGINT, SIGTERM): --resume continues it.
+inline constexpr int kExitStopped = 4;
+
 struct Outcome {
   int exit_code = 0;    // the child's; 128 + N when killed by signal N
   std::string message;  // the last "error:" line of run.log ("" when it succeeded)

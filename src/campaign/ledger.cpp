@@ -26,6 +26,7 @@ const char* status_name(Status s) {
     case Status::Done: return "done";
     case Status::Failed: return "failed";
     case Status::Skipped: return "skipped";
+    case Status::Interrupted: return "interrupted";
   }
   return "?";
 }
@@ -67,6 +68,12 @@ bool Ledger::finished() const {
   return true;
 }
 
+bool Ledger::any_interrupted() const {
+  for (const auto& r : records_)
+    if (r.status == Status::Interrupted) return true;
+  return false;
+}
+
 bool Ledger::any_failed() const {
   for (const auto& r : records_)
     if (r.status == Status::Failed) return true;
@@ -83,9 +90,11 @@ void Ledger::started(int k, const std::string& host) {
 
 void Ledger::finished(int k, const Outcome& o) {
   auto& r = records_[k];
-  r.status = o.exit_code == 0 ? Status::Done : Status::Failed;
+  r.status = o.exit_code == 0 ? Status::Done : o.exit_code == kExitStopped ? Status::Interrupted : Status::Failed;
   r.exit_code = o.exit_code;
-  r.message = o.message;
+  r.message = r.status == Status::Interrupted
+                  ? "interrupted with a checkpoint: the campaign started again resumes it"
+                  : o.message;
   r.wall_seconds = o.wall_seconds;
   r.finished = now_seconds();
   if (r.status == Status::Failed && progress_)

@@ -11,7 +11,8 @@
 
 namespace gs::campaign {
 
-enum class Status { Pending, Running, Done, Failed, Skipped };
+// Interrupted: stopped by a signal with a checkpoint (exit code 4); the campaign started again resumes it.
+enum class Status { Pending, Running, Done, Failed, Skipped, Interrupted };
 const char* status_name(Status s);
 
 struct RunRecord {
@@ -38,6 +39,7 @@ class Ledger {
   int next_ready();
   bool finished() const;  // nothing Pending or Running
   bool any_failed() const;
+  bool any_interrupted() const;
 
   void started(int k, const std::string& host);
   void finished(int k, const Outcome& o);

@@ -12,6 +12,7 @@ namespace gs::campaign {
 namespace {
 
 namespace fs = std::filesystem;
+constexpr std::size_t kMaxRunName = 200;
 
 // The group a `from` names: a group by its name, or the group whose runs' names start with "GROUP_".
 int source_group(const CampaignSpec& c, const GroupSpec& g) {
@@ -140,9 +141,14 @@ Plan make_plan(const CampaignSpec& spec, const std::string& out_dir) {
   while (p.out.size() > 1 && p.out.back() == '/') p.out.pop_back();
   for (int g : group_order(spec)) expand_group(p, spec.groups[g], p.runs);
   std::set<std::string> names;
-  for (const auto& r : p.runs)
+  for (const auto& r : p.runs) {
     if (!names.insert(r.name).second)
       throw CampaignError(fmt::format("{}: two runs are named '{}' (rename a group)", spec.path, r.name));
+    if (r.name.size() > kMaxRunName)  // a folder name, with room for the files a run writes beside it
+      throw CampaignError(fmt::format("{}: the run name '{}...' has {} characters, more than {} (shorten the group "
+                                      "name or the matrix keys)",
+                                      spec.path, r.name.substr(0, 40), r.name.size(), kMaxRunName));
+  }
   // Dependents come after their sources: one backward pass gives each source its dependents' priority.
   for (std::size_t k = p.runs.size(); k-- > 0;)
     if (const int s = p.runs[k].source; s >= 0) p.runs[s].priority = std::max(p.runs[s].priority, p.runs[k].priority);

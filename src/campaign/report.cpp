@@ -53,15 +53,17 @@ std::string two_digits(double x) {
   const int decimals = std::max(0, 1 - static_cast<int>(std::floor(std::log10(x))));
   return fmt::format("{:.{}f}", x, decimals);
 }
-std::string format_stat(const std::string& key, const Stat& s) {
+// `runs`: the row's runs; a mean over fewer of them (runs without the key) says over how many.
+std::string format_stat(const std::string& key, const Stat& s, int runs) {
   if (s.n == 0) return "–";
+  const std::string over = s.n < runs ? fmt::format(" (n = {})", s.n) : "";
   const bool pct = key == "rattler_fraction";
   const double k = pct ? 100 : 1;
   const char* unit = pct ? " %" : "";
   const std::string f = key == "phi" ? "{:.4f}" : key == "z_star" ? "{:.3f}" : pct ? "{:.2f}" : "{:.6g}";
   const std::string mean = fmt::format(fmt::runtime(f), k * s.mean);
-  if (s.n < 2) return mean + unit;
-  return mean + " ± " + two_digits(k * s.sd) + unit;
+  if (s.n < 2) return mean + unit + over;
+  return mean + " ± " + two_digits(k * s.sd) + unit + over;
 }
 std::string format_letter(const std::string& procedure, const std::string& key) {
   const Stat* s = letter_value(procedure, key);
@@ -163,7 +165,7 @@ std::string table_markdown(const std::vector<Row>& rows, const std::vector<std::
     std::string line = "| " + r.label + (r.letter.empty() ? "" : " [" + r.letter + "]") + " | " +
                        std::to_string(r.runs) + " |";
     for (const auto& k : keys) {
-      line += " " + format_stat(k, r.stats.at(k)) + " |";
+      line += " " + format_stat(k, r.stats.at(k), r.runs) + " |";
       if (letter_value("A", k)) line += " " + format_letter(r.letter, k) + " |";
     }
     md += line + "\n";
@@ -200,12 +202,25 @@ void write_reports(const std::string& out_dir, bool quiet) {
   const auto campaign = read_json(out / "campaign.json");
   if (campaign.is_discarded() || !campaign.is_object())
     throw CampaignError(fmt::format("'{}' holds no readable campaign.json (run `grainstate campaign` first)", out_dir));
+  const auto keys = campaign.at("report").at("keys").get<std::vector<std::string>>();
+  // A run enters the table with its summary, or not at all: a summary that cannot be read, or whose report key
+  // is not a number, is left out with a warning naming it (never counted in n with fewer values in the means).
   std::map<std::string, nlohmann::json> summaries;
   for (const auto& run : campaign.at("runs")) {
-    const auto s = read_json(out / run.at("dir").get<std::string>() / "summary.json");
-    if (!s.is_discarded() && s.is_object()) summaries[run.at("name")] = s;
+    const fs::path file = out / run.at("dir").get<std::string>() / "summary.json";
+    std::error_code ec;
+    if (!fs::exists(file, ec)) continue;  // not run (yet)
+    const auto s = read_json(file);
+    std::string why;
+    if (s.is_discarded() || !s.is_object()) why = "is not readable JSON";
+    for (const auto& k : keys)
+      if (why.empty() && s.contains(k) && !s[k].is_number()) why = fmt::format("has a key '{}' that is not a number", k);
+    if (why.empty())
+      summaries[run.at("name")] = s;
+    else
+      fmt::print(stderr, "warning: {} {}: run '{}' left out of the table\n", file.string(), why,
+                 run.at("name").get<std::string>());
   }
-  const auto keys = campaign.at("report").at("keys").get<std::vector<std::string>>();
   const auto rows = aggregate(campaign, summaries);
   std::ofstream(out / "table.md") << "# " << campaign.value("campaign", "campaign") << "\n\n"
                                   << table_markdown(rows, keys);

@@ -1,4 +1,5 @@
 #include <sched.h>
+#include <signal.h>
 #include <sys/wait.h>
 
 #include <cerrno>
@@ -39,21 +40,23 @@ std::vector<int> usable_cpus() {
   return cpus;
 }
 
-void run_local(Ledger& ledger, const Resources& res) {
+void run_local(Ledger& ledger, const Resources& res, const volatile std::sig_atomic_t* interrupt) {
   const auto cpus = usable_cpus();
   const std::string exe = self_exe();
   std::map<pid_t, Child> running;
   std::vector<bool> busy(static_cast<std::size_t>(res.jobs), false);
+  bool passed_on = false;  // the signal went to the running runs
+  const auto interrupted = [&] { return interrupt != nullptr && *interrupt != 0; };
   for (;;) {
-    while (static_cast<int>(running.size()) < res.jobs) {
+    while (!interrupted() && static_cast<int>(running.size()) < res.jobs) {
       const int k = ledger.next_ready();
       if (k < 0) break;
       int slot = 0;
       while (busy[slot]) ++slot;
-      Child c{k, slot, prepare_launch(ledger.plan().runs[k], exe, res.threads,
-                                      slot_environment(slot, res.threads, cpus)), now_seconds()};
       ledger.started(k, "local");
       try {
+        Child c{k, slot, prepare_launch(ledger.plan().runs[k], exe, res.threads,
+                                        slot_environment(slot, res.threads, cpus)), now_seconds()};
         const pid_t pid = spawn_run(c.spec);
         busy[slot] = true;
         running.emplace(pid, std::move(c));
@@ -61,7 +64,11 @@ void run_local(Ledger& ledger, const Resources& res) {
         ledger.finished(k, Outcome{3, e.what(), 0});
       }
     }
-    if (running.empty()) break;  // nothing runs and nothing is ready: every run is settled
+    if (interrupted() && !passed_on) {
+      for (const auto& [pid, c] : running) kill(pid, *interrupt);
+      passed_on = true;
+    }
+    if (running.empty()) break;  // nothing runs and nothing more starts: every run is settled, or interrupted
     int status = 0;
     const pid_t pid = waitpid(-1, &status, 0);
     if (pid < 0) {

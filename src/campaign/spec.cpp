@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -65,8 +66,14 @@ class Keys {
   std::set<std::string> used_;
 };
 
-// A value as TOML text, and as a label for run names: "sample.seed" = 3 -> "seed3".
+// A value as TOML text, and as a label for run names: "sample.seed" = 3 -> "seed3". A float is written in the
+// fewest digits that read back as the same double (0.2, not 0.20000000000000001), and stays a TOML float.
 std::string toml_text(const toml::node& n) {
+  if (const auto* f = n.as_floating_point(); f && std::isfinite(f->get())) {
+    std::string text = fmt::format("{}", f->get());
+    if (text.find_first_of(".e") == std::string::npos) text += ".0";
+    return text;
+  }
   std::ostringstream os;
   n.visit([&](const auto& v) { os << v; });
   return os.str();
@@ -168,11 +175,8 @@ CampaignSpec parse_campaign_text(const std::string& text, const std::string& ori
 }
 
 CampaignSpec parse_campaign(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw CampaignError(fmt::format("cannot open campaign file '{}'", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_campaign_text(ss.str(), path, fs::absolute(path).parent_path().string());
+  return parse_campaign_text(read_toml_file<CampaignError>(path, "campaign file"), path,
+                             fs::absolute(path).parent_path().string());
 }
 
 }  // namespace gs::campaign

@@ -102,10 +102,13 @@ class CsvLog {
   ~CsvLog();
   CsvLog(const CsvLog&) = delete;
   CsvLog& operator=(const CsvLog&) = delete;
+  // Both throw IoError naming the file when a write fails (a full disk, a file size limit).
   void row(const std::vector<double>& values);
   void flush();
 
  private:
+  void check();
+  std::string path_;
   std::FILE* f_ = nullptr;
 };
 

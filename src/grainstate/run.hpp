@@ -3,6 +3,8 @@
 // Agnolin-Roux criterion, the blow-up guard, the output schedule, the resume position), each stage driven by
 // the type of its kind (src/stages/).
 #include <nlohmann/json.hpp>
+
+#include <csignal>
 #include <stdexcept>
 #include <string>
 
@@ -16,11 +18,15 @@ struct RunError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// A run stopped by RunOptions::stop_after: its checkpoint (out_dir/checkpoint.h5) holds it, and --resume
-// continues it as if it had not stopped. No state.h5 or summary is written.
+// A run stopped by RunOptions::stop_after or RunOptions::interrupt: its checkpoint (out_dir/checkpoint.h5) holds
+// it, and --resume continues it as if it had not stopped. No state.h5 or summary is written.
 struct RunStopped : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+
+// The most host threads a process may ask for (--threads, OMP_NUM_THREADS, a campaign's --threads): Kokkos'
+// OpenMP backend holds per-thread arrays of this size.
+inline constexpr int kMaxThreads = 512;
 
 struct RunOptions {
   std::string out_dir;         // empty: write nothing (tests)
@@ -31,9 +37,15 @@ struct RunOptions {
   // >= 0: at the first check at or past this step (the run's step count, log.csv's first column) a checkpoint
   // is written and the run stops (RunStopped); needs out_dir.
   std::int64_t stop_after = -1;
+  // Set (to a signal's number) by the caller's signal handler: the run stops at its next check as for
+  // stop_after (a checkpoint when out_dir is set, then RunStopped). Null: never.
+  const volatile std::sig_atomic_t* interrupt = nullptr;
   // The host threads that run the steps: every thread of the backend, or as many of them as the engine
   // measures to be fastest (a run given no thread count; EngineConfig::threads). The same bits either way.
   StepThreads threads = StepThreads::All;
+  // The most threads a step runs on (EngineConfig::max_team; 0: every thread of the backend): a run sets the
+  // CPUs it may use.
+  int max_team = 0;
 };
 
 struct StageResult {

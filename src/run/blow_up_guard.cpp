@@ -33,6 +33,11 @@ void BlowUpGuard::check(const std::string& stage, const StepReport& r, double ta
         source_ ? "The collisions crush the contacts: " + source + ", or raise numerics.max_overlap"
                 : "The sample is being crushed faster than contacts can respond: lower numerics.max_inertia_number "
                   "or numerics.time_step_factor, or raise numerics.max_overlap for very high pressures"));
+  if (!(solid_volume_ < V))
+    throw RunError(fmt::format(
+        "stage '{}', step {}: the beads' volume fills the cell (solid fraction {:.4g} >= 1 at P = {:.3g} Pa, target "
+        "{:.3g} Pa): the contacts overlap far beyond the range of the Hertz law; lower the pressure",
+        stage, r.step, solid_volume_ / V, r.pressure(), target));
   const double limit = target * V + 2 * put_in_;
   if (r.kinetic_energy > limit)
     throw RunError(fmt::format(

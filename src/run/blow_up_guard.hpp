@@ -1,7 +1,8 @@
 #pragma once
 // The blow-up guard: after every check, a run whose forces or velocities are not finite, whose largest
-// overlap exceeds numerics.max_overlap, or whose kinetic energy exceeds P V stops with a RunError that says
-// what to change. A stage that gives the beads kinetic energy on purpose (shake) declares it as an energy
+// overlap exceeds numerics.max_overlap, whose beads' volume fills the cell (a solid fraction of 1 or more: overlaps
+// far beyond the Hertz law's range), or whose kinetic energy exceeds P V stops with a RunError that says what to
+// change. A stage that gives the beads kinetic energy on purpose (shake) declares it as an energy
 // source: from then on the kinetic-energy limit is P V plus twice the largest such energy (later stages start
 // with what is left of it), and while that stage runs a blow-up names the source's key.
 #include <optional>
@@ -21,7 +22,9 @@ struct EnergySource {
 
 class BlowUpGuard {
  public:
-  explicit BlowUpGuard(const NumericsParams& numerics) : numerics_(numerics) {}
+  // `solid_volume`: the beads' volume (m^3), which the cell must exceed.
+  BlowUpGuard(const NumericsParams& numerics, double solid_volume)
+      : numerics_(numerics), solid_volume_(solid_volume) {}
   // Throws RunError naming the stage, the step and the key to change; `target` is the stage's pressure.
   void check(const std::string& stage, const StepReport& r, double target) const;
   // The energy source of the stage now running; end_source() when that stage is over (its energy stays in
@@ -31,6 +34,7 @@ class BlowUpGuard {
 
  private:
   NumericsParams numerics_;
+  double solid_volume_ = 0;
   std::optional<EnergySource> source_;
   double put_in_ = 0;  // the largest energy a source has put in
 

@@ -3,9 +3,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
+
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include "grainstate/analysis/measurements.hpp"
 #include "grainstate/initial.hpp"
@@ -32,6 +36,24 @@ double solid_volume_of(const ParticleData& p) {
   double v = 0;
   for (double r : p.radius) v += 4.0 / 3.0 * M_PI * r * r * r;
   return v;
+}
+
+// The memory a run of `beads` beads needs at least (the engine's Views, the host copies and the analysis of its
+// snapshots: 1 kB a bead, about twice what a frictionless engine alone holds), against what this process may
+// have: the physical memory and its address-space limit (ulimit -v). A sample that cannot fit is bad input,
+// refused before anything is allocated; `what` says where its size comes from.
+void check_memory_for(double beads, const std::string& what) {
+  constexpr double kBytesPerBead = 1024;
+  constexpr double kMaxBeads = 1e8;
+  if (beads > kMaxBeads)
+    throw SceneError(fmt::format("{} makes {:.3g} beads, more than the {:.0e} a run takes", what, beads, kMaxBeads));
+  double avail = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
+  struct rlimit lim {};
+  if (getrlimit(RLIMIT_AS, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY)
+    avail = std::min(avail, static_cast<double>(lim.rlim_cur));
+  if (avail > 0 && beads * kBytesPerBead > avail)
+    throw SceneError(fmt::format("{} makes {:.3g} beads, which need at least {:.3g} GB; this process may use {:.3g} GB",
+                                 what, beads, beads * kBytesPerBead / 1e9, avail / 1e9));
 }
 
 // The frictional engine runs when any stage has friction, or shakes (it counts collisions).
@@ -109,7 +131,7 @@ RunContext::RunContext(const Scene& s, const RunOptions& o, Start start)
       target(initial_target(s)),
       equilibrium(s.equilibrium, scales.d_mean),
       resume_(std::move(start.resume)),
-      guard_(s.numerics) {
+      guard_(s.numerics, solid_volume) {
   const auto& num = scene.numerics;
   config.material = material;
   config.model = needs_frictional_engine(scene) ? ContactModel::Frictional : ContactModel::Frictionless;
@@ -117,6 +139,7 @@ RunContext::RunContext(const Scene& s, const RunOptions& o, Start start)
   config.sort_interval = num.sort_interval;
   config.backend = options.backend.empty() ? num.backend : options.backend;
   config.threads = options.threads;
+  config.max_team = options.max_team;
   config.cell.mass = num.cell_mass_factor * scales.m_total;
   config.cell.damping = num.cell_damping;
   check_time_steps(scene, scales);
@@ -153,9 +176,14 @@ RunContext::Start RunContext::load_start(const Scene& scene, const RunOptions& o
     }
     s.initial = s.checkpoint.state;
   } else if (scene.sample.from.empty()) {
+    check_memory_for(scene.sample.particles, fmt::format("sample.particles = {}", scene.sample.particles));
     s.initial = make_granular_gas(scene.sample);
   } else {
     Snapshot from = read_state(scene.sample.from);
+    const double copies = std::pow(static_cast<double>(scene.sample.replicate), 3);
+    check_memory_for(static_cast<double>(from.state.particles.size()) * copies,
+                     fmt::format("sample.replicate = {} of the {} beads of '{}'", scene.sample.replicate,
+                                 from.state.particles.size(), scene.sample.from));
     replicate(from, scene.sample.replicate);
     s.initial = std::move(from.state);
     s.history = std::move(from.contacts);
@@ -210,6 +238,15 @@ void RunContext::after_check(const std::string& stage, const StepReport& r, bool
   // Not at the check that ends an equilibration: the stage records that level or pressure after this, and a
   // checkpoint taken here would resume into the same equilibration again.
   if (done) return;
+  if (options.interrupt != nullptr && *options.interrupt != 0) {
+    const int sig = *options.interrupt;
+    const char* name = sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal";
+    if (!writes()) throw RunStopped(fmt::format("interrupted by {} at step {} (no output folder: nothing saved)", name, r.step));
+    write_checkpoint();
+    throw RunStopped(fmt::format("interrupted by {} at step {}: {}/checkpoint.h5 holds the run; continue it with "
+                                 "--resume {}/checkpoint.h5",
+                                 name, r.step, options.out_dir, options.out_dir));
+  }
   if (options.stop_after >= 0 && r.step >= options.stop_after) {
     write_checkpoint();
     throw RunStopped(fmt::format("stopped at step {} (--stop-after {}): {}/checkpoint.h5 holds the run; continue it "

@@ -50,8 +50,10 @@ struct ElasticModuli {
   double v_p = 0, v_s = 0;                     // m/s: sqrt((B + 4G/3)/rho_p), sqrt(G/rho_p)
   int particles = 0, backbone_particles = 0, contacts = 0, sliding_free = 0;
   int unknowns = 0;
-  int mechanisms = 0;     // LDL^T pivots below 1e-8 x mean diagonal beyond the 3 rigid translations
-                          // (-1: not counted, the Cholesky factorisation succeeded)
+  // Pivots of the factorisation below 1e-8 x the mean diagonal beyond the 3 rigid translations: floppy modes of
+  // the backbone (> 0: a state that is not rigid, e.g. not in equilibrium or hypostatic; its "moduli" are those
+  // of the regularisation, not elastic moduli).
+  int mechanisms = 0;
   int negative_pivots = 0;  // > 0: the network is unstable under its prestress
   std::string solver;     // cholmod-supernodal-llt | eigen-simplicial-ldlt (fallback, and when
                           // CHOLMOD is absent or the matrix is not positive definite)

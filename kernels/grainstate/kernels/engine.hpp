@@ -59,6 +59,9 @@ struct EngineConfig {
   std::string backend = "default";  // serial | openmp | cuda | default
   StepLaunch launch = StepLaunch::Session;  // host backends (host_team.hpp)
   StepThreads threads = StepThreads::All;   // the team size of the sessions (Session only)
+  // The sessions' largest team (0: every thread of the backend). Threads beyond the CPUs would wait for each
+  // other in the sessions' spinning barrier, each step: a run sets the number of CPUs it may use.
+  int max_team = 0;
 };
 
 class Engine {

@@ -116,6 +116,11 @@ class EngineImpl final : public Engine {
   std::string backend() const override { return name_; }
   bool frictional() const override { return kFrictional; }
   int concurrency() const override { return Space().concurrency(); }
+  // The sessions' largest team: every thread of the backend, or config.max_team of them.
+  static int largest_team(const EngineConfig& c) {
+    const int all = Space().concurrency();
+    return c.max_team > 0 && c.max_team < all ? c.max_team : all;
+  }
   const StepReport& report() const override { return report_; }
   void set_cell_control(const CellControl& c) override { config_.cell = c; }
   void set_time_step(double dt) override {
@@ -172,7 +177,7 @@ class EngineImpl final : public Engine {
   const StepReport& advance(std::int64_t n) override {
     const bool teams = session_.runs_teams();
     const bool choose = teams && config_.threads == StepThreads::Fastest;
-    team_ = !teams ? 0 : choose ? choice_.threads() : concurrency();
+    team_ = !teams ? 0 : choose ? choice_.threads() : largest_team(config_);
     const std::int64_t first_step = report_.step;
     const Kokkos::Timer timer;
     std::int64_t k = 0;
@@ -683,7 +688,7 @@ class EngineImpl final : public Engine {
   FireMove fire_move_;
   FirePass fire_pass_ = FirePass::Step;
   StepSession<Space> session_{config_.launch};
-  ThreadChoice choice_{Space().concurrency()};
+  ThreadChoice choice_{largest_team(config_)};
   int team_ = 0;  // the sessions' team size while advance() runs (0: outside it, or no sessions)
   std::vector<std::int64_t> steps_by_threads_ =
       std::vector<std::int64_t>((StepSession<Space>::forms_teams() ? Space().concurrency() : 0) + 1, 0);
