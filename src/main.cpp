@@ -401,8 +401,10 @@ bool start_kokkos(std::optional<Kokkos::ScopeGuard>& kokkos, std::vector<std::st
 #else
     const char* why = "";
 #endif
+    std::string what = e.what();  // its first line: Kokkos adds a traceback note on the next
+    what = what.substr(0, what.find('\n'));
     fmt::print(stderr, "error: cannot start Kokkos {}.{}.{}{}: {}\n", KOKKOS_VERSION / 10000, KOKKOS_VERSION / 100 % 100,
-               KOKKOS_VERSION % 100, why, e.what());
+               KOKKOS_VERSION % 100, why, what);
     return false;
   }
   return true;

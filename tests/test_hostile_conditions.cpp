@@ -329,3 +329,30 @@ TEST(HostileConditions, AReportLeavesOutUnreadableSummariesAndSaysSo) {
   EXPECT_TRUE(contains(gs::testing::read_text(dir / "out" / "table.md"), "| A | 1 |"))
       << gs::testing::read_text(dir / "out" / "table.md");
 }
+
+// A sample that cannot fit is refused before anything is allocated, exit 1 naming the key: sample.replicate
+// past 10^8 beads (64^3 copies of a 300-bead state), and 10^8 beads under a 4 GB address-space limit (a bare
+// bad_alloc before, exit 3).
+TEST(HostileConditions, SamplesThatCannotFitAreRefusedBeforeAllocation) {
+  const fs::path dir = gs::testing::fresh_scratch_dir("too_large");
+  const auto tiled = cli({"run", scene("sweep.toml"), "--out", (dir / "tiled").string(), "--quiet", "--set",
+                          "sample.from=\"" + gs::testing::small_a_state_path() + "\"", "sample.replicate=64"});
+  EXPECT_TRUE(tiled.exited && tiled.code == 1) << tiled.err;
+  EXPECT_TRUE(contains(tiled.err, "sample.replicate = 64 of the 300 beads")) << tiled.err;
+  if (access("/usr/bin/prlimit", X_OK) != 0) GTEST_SKIP() << "needs prlimit (util-linux) for an address-space limit";
+  const auto huge = cli(small_run(dir / "huge", {"sample.particles=100000000"}), {"OMP_NUM_THREADS=1"},
+                        {"prlimit", "--as=4000000000"});
+  EXPECT_TRUE(huge.exited && huge.code == 1) << huge.err;
+  EXPECT_TRUE(contains(huge.err, "sample.particles = 100000000 makes 1e+08 beads")) << huge.err;
+  EXPECT_FALSE(fs::exists(dir / "tiled") || fs::exists(dir / "huge"));
+}
+
+// Beads whose volume fills the cell (10^10 Pa with numerics.max_overlap raised, as the message for 10^10 Pa
+// suggests) end in exit 2, never in "equilibrium yes" with a solid fraction above 1.
+TEST(HostileConditions, ASolidFractionOfOneOrMoreIsABlowUp) {
+  const fs::path dir = gs::testing::fresh_scratch_dir("crushed");
+  const auto r = cli(small_run(dir / "r", {"sample.particles=200", "stages.0.pressure=1e10", "numerics.max_overlap=0.9"}));
+  EXPECT_TRUE(r.exited && r.code == 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "the beads' volume fills the cell")) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "r" / "state.h5"));
+}

@@ -110,7 +110,9 @@ if [ ! -f "$prefix/.grainstate-ok" ]; then
         "point Kokkos_ROOT at its install prefix; if Debian has moved past $version, update tools/kokkos.sh"
     exit 1
   fi
-  say "building Kokkos $version ($backends${arch:+ $arch} + Serial) from Debian's $K_PKG source into $prefix (once)"
+  label="OpenMP + Serial"
+  [ "$backends" = cuda ] && label="CUDA $arch + OpenMP + Serial"
+  say "building Kokkos $version ($label) from Debian's $K_PKG source into $prefix (once)"
   start=$(date +%s)
   rm -rf "$prefix"
   kokkos_build "$version" "$DEPS/src" "$prefix" "$backends" "$arch" || exit 1
