@@ -387,4 +387,28 @@ TEST(Run, AStageWithItsOwnEngineAndSkinBuildsTheListOnce) {
   EXPECT_EQ(builds("skin = 0.3\n"), same_skin);
 }
 
+// No profiling region opens inside a step session: with a tool loaded, Kokkos 4 and later fence at every region,
+// and a fence inside the session's launch waits for that launch (the run above hung on Kokkos 4.6 with its
+// region callback set). The pair loop's region opens when each reduction is launched on its own.
+#ifdef KOKKOS_ENABLE_OPENMP
+int g_contact_regions = 0;
+void count_contact_region(const char* name) { g_contact_regions += std::string(name) == "grainstate::contacts"; }
+
+TEST(Run, NoProfilingRegionOpensInsideAStepSession) {
+  const auto regions = [](gs::StepLaunch launch) {
+    auto c = gs::testing::squeezed_gas_config("openmp");
+    c.launch = launch;
+    auto e = gs::make_engine(gs::testing::squeezed_gas(100, 2), c);
+    g_contact_regions = 0;
+    Kokkos::Tools::Experimental::set_push_region_callback(count_contact_region);
+    e->advance(20);
+    Kokkos::Tools::Experimental::set_push_region_callback(nullptr);
+    return g_contact_regions;
+  };
+  if (!gs::StepSession<Kokkos::OpenMP>::forms_teams()) GTEST_SKIP() << "OpenMP runs no step sessions here";
+  EXPECT_EQ(regions(gs::StepLaunch::Session), 0);
+  EXPECT_GE(regions(gs::StepLaunch::PerKernel), 20);
+}
+#endif
+
 }  // namespace

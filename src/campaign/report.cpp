@@ -162,11 +162,11 @@ std::string table_markdown(const std::vector<Row>& rows, const std::vector<std::
   }
   std::string md = head + "\n" + rule + "\n";
   for (const auto& r : rows) {
-    std::string line = "| " + r.label + (r.letter.empty() ? "" : " [" + r.letter + "]") + " | " +
-                       std::to_string(r.runs) + " |";
+    // fmt rather than chains of string +, which GCC 12 in C++20 warns about wrongly (-Wrestrict)
+    std::string line = fmt::format("| {}{} | {} |", r.label, r.letter.empty() ? "" : " [" + r.letter + "]", r.runs);
     for (const auto& k : keys) {
-      line += " " + format_stat(k, r.stats.at(k), r.runs) + " |";
-      if (letter_value("A", k)) line += " " + format_letter(r.letter, k) + " |";
+      line += fmt::format(" {} |", format_stat(k, r.stats.at(k), r.runs));
+      if (letter_value("A", k)) line += fmt::format(" {} |", format_letter(r.letter, k));
     }
     md += line + "\n";
   }
@@ -177,19 +177,19 @@ std::string table_markdown(const std::vector<Row>& rows, const std::vector<std::
 std::string table_csv(const std::vector<Row>& rows, const std::vector<std::string>& keys) {
   std::string csv = "group,label,letter,n";
   for (const auto& k : keys) {
-    csv += "," + k + "_mean," + k + "_sd";
-    if (letter_value("A", k)) csv += "," + k + "_letter_mean," + k + "_letter_sd";
+    csv += fmt::format(",{0}_mean,{0}_sd", k);
+    if (letter_value("A", k)) csv += fmt::format(",{0}_letter_mean,{0}_letter_sd", k);
   }
   csv += "\n";
   auto num = [](double x, bool ok) { return ok && std::isfinite(x) ? fmt::format("{:.17g}", x) : std::string(); };
   for (const auto& r : rows) {
-    std::string line = r.group + ",\"" + r.label + "\"," + r.letter + "," + std::to_string(r.runs);
+    std::string line = fmt::format("{},\"{}\",{},{}", r.group, r.label, r.letter, r.runs);
     for (const auto& k : keys) {
       const Stat& s = r.stats.at(k);
-      line += "," + num(s.mean, s.n > 0) + "," + num(s.sd, s.n > 1);
+      line += fmt::format(",{},{}", num(s.mean, s.n > 0), num(s.sd, s.n > 1));
       if (letter_value("A", k)) {
         const Stat* l = letter_value(r.letter, k);
-        line += "," + num(l ? l->mean : 0, l && l->n) + "," + num(l ? l->sd : 0, l && l->n);
+        line += fmt::format(",{},{}", num(l ? l->mean : 0, l && l->n), num(l ? l->sd : 0, l && l->n));
       }
     }
     csv += line + "\n";

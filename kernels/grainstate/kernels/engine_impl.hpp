@@ -509,7 +509,7 @@ class EngineImpl final : public Engine {
   void compute_forces(double step) {
     PairStats stats;
     {
-      const ScopedRegion region("grainstate::contacts");
+      const ScopedRegion region("grainstate::contacts", !session_.active());
       const int slots = neighbors_.slots;
       using Kernel = PairForces<Law, PRows, VRows, Scalars, IntView, HistoryColumns, Sink, Full, kChunk>;
       reduce_items(session_, kFrictional ? "grainstate::contacts::hertz_mindlin" : "grainstate::contacts::hertz",
