@@ -407,7 +407,8 @@ void write_file_atomically(const std::string& path, const std::vector<unsigned c
   std::error_code ec;
   if (err == 0) std::filesystem::rename(tmp, path, ec);
   if (err != 0 || ec) {
-    std::filesystem::remove(tmp);
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
     throw IoError(fmt::format("writing '{}' failed: {}", path, err != 0 ? std::strerror(err) : ec.message()));
   }
 }

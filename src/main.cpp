@@ -81,6 +81,7 @@ struct RunArgs {
   std::int64_t stop_after = -1;
   bool fastest_threads = false;  // no thread count given: the engine picks how many of them step
   int usable_cpus = 0;           // the CPUs the process may use, read before Kokkos binds its threads
+  const volatile std::sig_atomic_t* interrupt = nullptr;  // set by SIGINT or SIGTERM (run/interrupt.hpp)
 };
 CLI::App* add_run(CLI::App& app, RunArgs& a, int& threads) {
   auto* run = app.add_subcommand("run", "run a scene file");
@@ -195,8 +196,7 @@ int run_command(const RunArgs& a, const gs::Scene& scene) {
   opt.resume = a.resume;
   opt.overwrite = a.overwrite;
   opt.stop_after = a.stop_after;
-  opt.interrupt = gs::run::stop_on_interrupt(
-      "\ngrainstate: stopping at the next check with a checkpoint (signal again to end at once)\n");
+  opt.interrupt = a.interrupt;
   opt.threads = a.fastest_threads ? gs::StepThreads::Fastest : gs::StepThreads::All;
   opt.max_team = a.usable_cpus;
   const auto res = gs::run_scene(scene, opt);
@@ -446,6 +446,9 @@ int main(int argc, char** argv) {
   try {
     std::optional<gs::Scene> scene;
     if (*run) {
+      // from the start: a signal that comes while the sample is read or built stops the run at its first check
+      run_args.interrupt = gs::run::stop_on_interrupt(
+          "\ngrainstate: stopping at the next check with a checkpoint (signal again to end at once)\n");
       scene = read_run_scene(run_args);
       run_args.fastest_threads = !thread_count_given(threads);
       run_args.usable_cpus = process_cpus();

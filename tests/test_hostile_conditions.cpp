@@ -148,6 +148,15 @@ TEST(HostileConditions, FailedWritesStopTheRunNamingTheFile) {
   EXPECT_EQ(log.code, 1) << log.err;
   EXPECT_TRUE(contains(log.err, "log.csv' failed")) << log.err;
   EXPECT_TRUE(tmp_files_in(dir / "log").empty());
+  // a VTK frame larger than the limit (400 beads; few log rows): the frame is named, none is left half-written
+  const auto vtk = cli(small_run(dir / "vtk", {"sample.particles=400", "output.log_interval=1000000"}),
+                       {"OMP_NUM_THREADS=1"}, {"prlimit", "--fsize=36000"});
+  ASSERT_TRUE(vtk.exited) << "ended by signal " << vtk.code;
+  EXPECT_EQ(vtk.code, 1) << vtk.err;
+  EXPECT_TRUE(contains(vtk.err, "error: writing VTK file '" + (dir / "vtk").string() + "/particles_")) << vtk.err;
+  EXPECT_TRUE(tmp_files_in(dir / "vtk").empty());
+  for (const auto& e : fs::directory_iterator(dir / "vtk"))
+    EXPECT_GT(fs::file_size(e.path()), 0u) << e.path() << " left empty";
 }
 
 // Two processes never write into one folder: a run (or a campaign) whose --out another process holds exits 1
@@ -331,15 +340,21 @@ TEST(HostileConditions, AReportLeavesOutUnreadableSummariesAndSaysSo) {
 }
 
 // A sample that cannot fit is refused before anything is allocated, exit 1 naming the key: sample.replicate
-// past 10^8 beads (64^3 copies of a 300-bead state), and 10^8 beads under a 4 GB address-space limit (a bare
+// past 10^8 beads (64^3 copies of a 400-bead state), and 10^8 beads under a 4 GB address-space limit (a bare
 // bad_alloc before, exit 3).
 TEST(HostileConditions, SamplesThatCannotFitAreRefusedBeforeAllocation) {
   const fs::path dir = gs::testing::fresh_scratch_dir("too_large");
+  const auto gas = cli(small_run(dir / "gas", {"sample.particles=400", "stages.0.max_steps=1"}));
+  ASSERT_TRUE(gas.exited && gas.code == 0) << gas.err;
   const auto tiled = cli({"run", scene("sweep.toml"), "--out", (dir / "tiled").string(), "--quiet", "--set",
-                          "sample.from=\"" + gs::testing::small_a_state_path() + "\"", "sample.replicate=64"});
+                          "sample.from=\"" + (dir / "gas" / "state.h5").string() + "\"", "sample.replicate=64"});
   EXPECT_TRUE(tiled.exited && tiled.code == 1) << tiled.err;
-  EXPECT_TRUE(contains(tiled.err, "sample.replicate = 64 of the 300 beads")) << tiled.err;
+  EXPECT_TRUE(contains(tiled.err, "sample.replicate = 64 of the 400 beads")) << tiled.err;
+  EXPECT_TRUE(contains(tiled.err, "more than the 1e+08 a run takes")) << tiled.err;
   if (access("/usr/bin/prlimit", X_OK) != 0) GTEST_SKIP() << "needs prlimit (util-linux) for an address-space limit";
+#ifdef __SANITIZE_ADDRESS__
+  GTEST_SKIP() << "AddressSanitizer's shadow memory does not fit under an address-space limit";
+#endif
   const auto huge = cli(small_run(dir / "huge", {"sample.particles=100000000"}), {"OMP_NUM_THREADS=1"},
                         {"prlimit", "--as=4000000000"});
   EXPECT_TRUE(huge.exited && huge.code == 1) << huge.err;

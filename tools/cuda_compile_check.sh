@@ -31,7 +31,7 @@ BUILD="${GRAINSTATE_CUDA_CHECK_DIR:-build-cuda}"
 say "GRAINSTATE_CUDA=$ARCH bash tools/setup.sh (into $BUILD)"
 start=$(date +%s)
 if ! env -u Kokkos_ROOT GRAINSTATE_CUDA="$ARCH" GRAINSTATE_BUILD_DIR="$BUILD" bash tools/setup.sh > "$BUILD.setup.log" 2>&1; then
-  grep -v '^\[' "$BUILD.setup.log" | head -n 80 >&2
+  grep -v '^\[' "$BUILD.setup.log" | head -n 80 >&2 || true
   say "CUDA build FAILED (log: $BUILD.setup.log, $BUILD/build.log)"
   exit 1
 fi

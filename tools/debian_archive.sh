@@ -36,17 +36,16 @@ debian_mirror() {
   return 1
 }
 
-# The apt options of the private configuration for SUITE (written on first use); prints one option a line.
+# The apt options of the private configuration for SUITE (its sources list written anew from the mirror in force);
+# prints one option a line.
 debian_apt_config() {
   local suite="$1" root mirror key=/usr/share/keyrings/debian-archive-keyring.gpg
   root="${GRAINSTATE_DEPS:-${HOME:-/root}/.cache/grainstate}/apt/$suite"
   mkdir -p "$root/lists/partial" "$root/cache/archives/partial" "$root/parts" "$root/prefs"
-  if [ ! -s "$root/sources.list" ]; then
-    mirror=$(debian_mirror) || { echo "no Debian archive in the machine's apt sources (set GRAINSTATE_DEBIAN_MIRROR)" >&2; return 1; }
-    [ -f "$key" ] || { echo "Debian's archive key $key is missing (package debian-archive-keyring)" >&2; return 1; }
-    printf 'deb [signed-by=%s] %s %s main\ndeb-src [signed-by=%s] %s %s main\n' \
-      "$key" "$mirror" "$suite" "$key" "$mirror" "$suite" > "$root/sources.list"
-  fi
+  mirror=$(debian_mirror) || { echo "no Debian archive in the machine's apt sources (set GRAINSTATE_DEBIAN_MIRROR)" >&2; return 1; }
+  [ -f "$key" ] || { echo "Debian's archive key $key is missing (package debian-archive-keyring)" >&2; return 1; }
+  printf 'deb [signed-by=%s] %s %s main\ndeb-src [signed-by=%s] %s %s main\n' \
+    "$key" "$mirror" "$suite" "$key" "$mirror" "$suite" > "$root/sources.list"
   printf '%s\n' "-o" "Dir::Etc::SourceList=$root/sources.list" "-o" "Dir::Etc::SourceParts=$root/parts" \
     "-o" "Dir::Etc::PreferencesParts=$root/prefs" "-o" "Dir::State::Lists=$root/lists" \
     "-o" "Dir::Cache=$root/cache" "-o" "APT::Sandbox::User=root"

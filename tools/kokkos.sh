@@ -60,7 +60,8 @@ kokkos_build() {
               -DKokkos_ENABLE_TESTS=OFF -DKokkos_ENABLE_EXAMPLES=OFF -DBUILD_SHARED_LIBS=OFF)
   if [ "$backends" = cuda ]; then
     if [ "$version" = 3.4.01 ]; then
-      kokkos_edit_3_4_for_cuda13 "$src" || return 1
+      # the edits are CUDA 13's (checked with nvcc 13.0 only); older CUDA takes Kokkos 3.4 as it is
+      if [ "${GRAINSTATE_NVCC_MAJOR:-13}" -ge 13 ]; then kokkos_edit_3_4_for_cuda13 "$src" || return 1; fi
       args+=(-DKokkos_ENABLE_CUDA_LAMBDA=ON)
     fi
     args+=(-DKokkos_ENABLE_CUDA=ON -DKokkos_ARCH_"$arch"=ON -DCMAKE_CXX_COMPILER="$src/bin/nvcc_wrapper")

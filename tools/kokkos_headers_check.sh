@@ -7,7 +7,8 @@
 #
 # What it proves: grainstate's code compiles against Kokkos 5.x in C++20, and against a Kokkos without the Serial
 # backend (every use of a backend is behind its KOKKOS_ENABLE_* guard); nvcc-free. Warnings in grainstate's own
-# files fail it. The packages' SHA-256 are recorded below; a Debian that has moved past them fails with a message.
+# files fail it. The packages' SHA-256 are recorded below: a package whose checksum differs fails the check; a
+# Debian unstable that no longer lists the version skips it, saying what to record.
 # Environment: GRAINSTATE_DEPS (as provision.sh), GRAINSTATE_HEADERS_CHECK_DIR (build-kokkos5-headers).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -25,8 +26,15 @@ if [ ! -f "$prefix/.grainstate-ok" ]; then
   rm -rf "$prefix" && mkdir -p "$prefix"
   while read -r pkg sha; do
     file="${pkg}_${version}_amd64.deb"
-    if ! debian_fetch binary "$pkg" "$version" unstable "$file" "$sha" "$DEPS/deb"; then
-      say "cannot get $file (above); if Debian unstable has moved past Kokkos $version, record the new packages here"
+    if ! debian_fetch binary "$pkg" "$version" unstable "$file" "$sha" "$DEPS/deb" 2> "$DEPS/headers-fetch.err"; then
+      cat "$DEPS/headers-fetch.err" >&2
+      if grep -q "no longer lists" "$DEPS/headers-fetch.err"; then
+        # Debian keeps only the newest version in unstable: the check cannot run until the new one is recorded
+        say "SKIPPED: Debian unstable has moved past Kokkos $version; record its new libkokkos-dev and libkokkos" \
+            "packages (version, SHA-256) in tools/kokkos_headers_check.sh"
+        exit 0
+      fi
+      say "cannot get $file (above)"
       exit 1
     fi
     dpkg-deb -x "$DEPS/deb/$file" "$prefix"
@@ -54,7 +62,7 @@ cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=Release -DKokkos_ROOT="$prefi
 grep -q 'grainstate: Kokkos 5\.2\.2 devices: OPENMP, C++20' "$BUILD/configure.log" ||
   { cat "$BUILD/configure.log" >&2; say "configured with another Kokkos, backend set or standard"; exit 1; }
 if ! cmake --build "$BUILD" -j"$(nproc)" > "$BUILD/build.log" 2>&1; then
-  grep -v '^\[' "$BUILD/build.log" | head -n 80 >&2
+  grep -v '^\[' "$BUILD/build.log" | head -n 80 >&2 || true
   say "compile FAILED (log: $BUILD/build.log)"
   exit 1
 fi

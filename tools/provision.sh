@@ -22,6 +22,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 DEPS="${GRAINSTATE_DEPS:-${HOME:-/root}/.cache/grainstate}"
 export GRAINSTATE_DEPS="$DEPS"
+mkdir -p "$DEPS"
 say() { echo "[provision] $*" >&2; }
 source "$here/debian_archive.sh"
 source "$here/kokkos.sh"
@@ -79,6 +80,15 @@ fi
 prefix_of() { echo "$DEPS/kokkos-$1-$backends${arch:+-$arch}"; }
 
 want="${GRAINSTATE_KOKKOS:-auto}"
+nvcc_major=0
+if [ "$backends" = cuda ]; then
+  nvcc_major=$(nvcc --version | sed -n -E 's/.*release ([0-9]+)\..*/\1/p' | head -n1)
+  if [ "$want" = auto ] && [ "${nvcc_major:-0}" -lt 12 ]; then
+    say "nvcc ${nvcc_major:-?}.x cannot compile C++20 (Kokkos $KOKKOS_DEFAULT needs it): building Kokkos $KOKKOS_FALLBACK"
+    want="$KOKKOS_FALLBACK"
+  fi
+fi
+export GRAINSTATE_NVCC_MAJOR="$nvcc_major"
 refused="$DEPS/kokkos-$KOKKOS_DEFAULT.refused"
 version=""
 case "$want" in

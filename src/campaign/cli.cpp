@@ -124,15 +124,16 @@ int Subcommands::campaign() const {
                               : fmt::format("{} at once, {} thread(s) each", jobs, threads_));
   ledger.write();
   ledger.set_capacity(mpi.size() > 1 ? mpi.size() - 1 : jobs);
+  const volatile std::sig_atomic_t* interrupt = nullptr;  // the local scheduler's
   if (mpi.size() > 1) {
     run_mpi_master(&ledger, threads_, mpi.size());
   } else {
-    run_local(ledger, {jobs, threads_},
-              run::stop_on_interrupt("\ngrainstate campaign: passing the signal to the runs and waiting for their "
-                                     "checkpoints (signal again to end at once)\n"));
+    interrupt = run::stop_on_interrupt("\ngrainstate campaign: passing the signal to the runs and waiting for "
+                                       "their checkpoints (signal again to end at once)\n");
+    run_local(ledger, {jobs, threads_}, interrupt);
   }
   write_reports(plan.out, quiet_);
-  if (ledger.any_interrupted()) {
+  if (ledger.any_interrupted() || (interrupt != nullptr && *interrupt != 0)) {
     fmt::print(stderr, "[campaign] interrupted: start the same command again to resume its runs\n");
     return kExitStopped;
   }

@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 
 #include <cerrno>
+#include <ctime>
 #include <map>
 
 #include "campaign/schedule.hpp"
@@ -69,18 +70,25 @@ void run_local(Ledger& ledger, const Resources& res, const volatile std::sig_ato
       passed_on = true;
     }
     if (running.empty()) break;  // nothing runs and nothing more starts: every run is settled, or interrupted
+    // Polled, so that a signal that comes between the check above and the wait is seen within 50 ms.
     int status = 0;
-    const pid_t pid = waitpid(-1, &status, 0);
-    if (pid < 0) {
-      if (errno == EINTR) continue;
-      break;
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
+    if (pid == 0 || (pid < 0 && errno == EINTR)) {
+      const timespec pause{0, 50'000'000};
+      nanosleep(&pause, nullptr);
+      continue;
     }
+    if (pid < 0) break;
     const auto it = running.find(pid);
     if (it == running.end()) continue;
     const Child c = std::move(it->second);
     running.erase(it);
     busy[c.slot] = false;
-    ledger.finished(c.run, outcome_of(status, c.spec, now_seconds() - c.t0));
+    Outcome o = outcome_of(status, c.spec, now_seconds() - c.t0);
+    // a run that the signal passed on ended before it had set its own handler: interrupted too (it starts
+    // again from its last checkpoint, or from its start, when the campaign does)
+    if (passed_on && WIFSIGNALED(status) && WTERMSIG(status) == *interrupt) o.exit_code = kExitStopped;
+    ledger.finished(c.run, o);
   }
 }
 

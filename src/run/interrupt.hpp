@@ -7,8 +7,8 @@ namespace gs::run {
 
 // Installs the handlers and returns the flag they set to the signal's number (0 until one comes). `notice`
 // (static text) is written to stderr when the first signal comes; the handlers then give the signals back their
-// default action, so that a second one ends the process at once. Blocking calls (waitpid) return EINTR at the
-// signal rather than resume. A signal handler can reach only static storage: the flag is this process's one.
+// default action, so that a second one (of either) ends the process at once. Blocking calls return EINTR at
+// the signal rather than resume. A signal handler can reach only static storage: the flag is this process's one.
 const volatile std::sig_atomic_t* stop_on_interrupt(const char* notice);
 
 }  // namespace gs::run
