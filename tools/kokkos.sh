@@ -5,7 +5,8 @@
 #   kokkos_fetch VERSION WORK  puts the verified tarball into WORK (debian_fetch's messages and status)
 #   kokkos_build VERSION WORK PREFIX BACKENDS [CUDA_ARCH]
 #                              builds and installs it; BACKENDS: openmp (OpenMP + Serial) or cuda (CUDA + OpenMP
-#                              + Serial, with the Kokkos_ARCH_* option CUDA_ARCH and Kokkos' nvcc_wrapper)
+#                              + Serial, with the Kokkos_ARCH_* option CUDA_ARCH and Kokkos' nvcc_wrapper). A host
+#                              build must pass tools/kokkos_view_canary.cpp, else it is removed and the status is 2.
 # Needs say() and tools/debian_archive.sh.
 
 KOKKOS_DEFAULT=5.2.2   # what set-up builds when Debian's archive serves it
@@ -74,5 +75,25 @@ kokkos_build() {
     grep -v '^\[' "$log" | tail -n 40 >&2; say "Kokkos $version build FAILED (log: $log)"; return 1
   fi
   rm -rf "$src" "$build" "$log"
+  if [ "$backends" = openmp ] && ! kokkos_view_canary "$prefix" "$K_CXXSTD"; then
+    say "Kokkos $version as built by $(${CXX:-c++} --version | head -n1) miscompiles a default-constructed View" \
+        "(tools/kokkos_view_canary.cpp); build with another compiler (CXX=clang++) or GRAINSTATE_KOKKOS=$KOKKOS_FALLBACK"
+    rm -rf "$prefix"
+    return 2
+  fi
   echo "$version $backends${arch:+ $arch}" > "$prefix/.grainstate-ok"
+}
+
+# Whether the Kokkos at PREFIX passes tools/kokkos_view_canary.cpp (C++ standard STD), with the compiler that built it.
+kokkos_view_canary() {
+  local prefix="$1" std="$2" tmp lib
+  tmp=$(mktemp -d)
+  lib=$(dirname "$(find "$prefix" -name 'libkokkoscore.a' | head -n1)")
+  "${CXX:-c++}" -std=c++"$std" -O2 -fopenmp -I"$prefix/include" "$(dirname "${BASH_SOURCE[0]}")/kokkos_view_canary.cpp" \
+    -L"$lib" -lkokkoscore -ldl -o "$tmp/canary" > "$tmp/log" 2>&1 &&
+    OMP_PROC_BIND=false OMP_NUM_THREADS=1 "$tmp/canary" >> "$tmp/log" 2>&1
+  local rc=$?
+  [ "$rc" = 0 ] || cat "$tmp/log" >&2
+  rm -rf "$tmp"
+  return "$rc"
 }

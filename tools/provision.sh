@@ -125,7 +125,15 @@ if [ ! -f "$prefix/.grainstate-ok" ]; then
   say "building Kokkos $version ($label) from Debian's $K_PKG source into $prefix (once)"
   start=$(date +%s)
   rm -rf "$prefix"
-  kokkos_build "$version" "$DEPS/src" "$prefix" "$backends" "$arch" || exit 1
+  rc=0
+  kokkos_build "$version" "$DEPS/src" "$prefix" "$backends" "$arch" || rc=$?
+  if [ "$rc" = 2 ] && [ "$want" = auto ] && [ "$version" != "$KOKKOS_FALLBACK" ]; then
+    say "building Kokkos $KOKKOS_FALLBACK instead"
+    version="$KOKKOS_FALLBACK" prefix=$(prefix_of "$KOKKOS_FALLBACK")
+    kokkos_fetch "$version" "$DEPS/src" && kokkos_build "$version" "$DEPS/src" "$prefix" "$backends" "$arch" || exit 1
+  elif [ "$rc" != 0 ]; then
+    exit 1
+  fi
   say "Kokkos $version installed in $prefix in $(( $(date +%s) - start )) s"
 fi
 echo "$prefix"
