@@ -127,10 +127,10 @@ void check_out_dir(const RunArgs& a) {
 }
 
 // --out must not hold another run's outputs, unless --overwrite clears them or --resume continues the run whose
-// folder it is.
+// folder it is (run_command has checked that it is).
 void check_out_dir_is_free(const RunArgs& a) {
   const std::string& dir = a.out_dir;
-  const bool own_folder = !a.resume.empty() && inside(a.resume, dir);
+  const bool own_folder = !a.resume.empty();
   if (own_folder && a.overwrite)
     throw gs::SceneError(fmt::format("--overwrite would remove the checkpoint '{}' that --resume continues from; "
                                      "resume without --overwrite",
@@ -472,7 +472,7 @@ int main(int argc, char** argv) {
     return 1;
   } catch (const gs::RunStopped& e) {
     fmt::print(stderr, "{}\n", e.what());
-    return 4;
+    return gs::kExitStopped;
   } catch (const gs::RunError& e) {
     fmt::print(stderr, "error: the run stopped: {}\n", e.what());
     return 2;

@@ -133,11 +133,11 @@ int Subcommands::campaign() const {
     run_local(ledger, {jobs, threads_}, interrupt);
   }
   write_reports(plan.out, quiet_);
-  if (ledger.any_interrupted() || (interrupt != nullptr && *interrupt != 0)) {
+  if (ledger.any(Status::Interrupted) || (interrupt != nullptr && *interrupt != 0)) {
     fmt::print(stderr, "[campaign] interrupted: start the same command again to resume its runs\n");
     return kExitStopped;
   }
-  return ledger.any_failed() ? 2 : 0;
+  return ledger.any(Status::Failed) ? 2 : 0;
 }
 
 std::unique_ptr<Subcommands> add_subcommands(CLI::App& app) { return std::make_unique<Subcommands>(app); }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "campaign/plan.hpp"
+#include "grainstate/run.hpp"  // kExitStopped
 
 namespace gs::campaign {
 
@@ -18,9 +19,6 @@ struct LaunchSpec {
 };
 nlohmann::json to_json(const LaunchSpec& s);
 LaunchSpec launch_from_json(const nlohmann::json& j);
-
-// The exit code of a run stopped with a checkpoint (--stop-after, SIGINT, SIGTERM): --resume continues it.
-inline constexpr int kExitStopped = 4;
 
 struct Outcome {
   int exit_code = 0;    // the child's; 128 + N when killed by signal N

@@ -68,15 +68,9 @@ bool Ledger::finished() const {
   return true;
 }
 
-bool Ledger::any_interrupted() const {
+bool Ledger::any(Status s) const {
   for (const auto& r : records_)
-    if (r.status == Status::Interrupted) return true;
-  return false;
-}
-
-bool Ledger::any_failed() const {
-  for (const auto& r : records_)
-    if (r.status == Status::Failed) return true;
+    if (r.status == s) return true;
   return false;
 }
 

@@ -38,8 +38,7 @@ class Ledger {
   // (-1: none now); Pending runs whose source failed are marked Failed on the way.
   int next_ready();
   bool finished() const;  // nothing Pending or Running
-  bool any_failed() const;
-  bool any_interrupted() const;
+  bool any(Status s) const;  // whether some run has status s
 
   void started(int k, const std::string& host);
   void finished(int k, const Outcome& o);

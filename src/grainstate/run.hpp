@@ -23,6 +23,8 @@ struct RunError : std::runtime_error {
 struct RunStopped : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+// The exit code of a run stopped with a checkpoint (RunStopped): --resume continues it.
+inline constexpr int kExitStopped = 4;
 
 // The most host threads a process may ask for (--threads, OMP_NUM_THREADS, a campaign's --threads): Kokkos'
 // OpenMP backend holds per-thread arrays of this size.

@@ -19,6 +19,9 @@ struct SceneError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The most beads a run takes (sample.particles, and sample.replicate^3 times a state's).
+inline constexpr double kMaxParticles = 1e8;
+
 struct SampleParams {
   std::string from;             // a state file to start from (the gas keys are then ignored)
   int replicate = 1;            // with `from`: tile the state n x n x n times

@@ -44,9 +44,8 @@ double solid_volume_of(const ParticleData& p) {
 // refused before anything is allocated; `what` says where its size comes from.
 void check_memory_for(double beads, const std::string& what) {
   constexpr double kBytesPerBead = 1024;
-  constexpr double kMaxBeads = 1e8;
-  if (beads > kMaxBeads)
-    throw SceneError(fmt::format("{} makes {:.3g} beads, more than the {:.0e} a run takes", what, beads, kMaxBeads));
+  if (beads > kMaxParticles)
+    throw SceneError(fmt::format("{} makes {:.3g} beads, more than the {:.0e} a run takes", what, beads, kMaxParticles));
   double avail = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGE_SIZE));
   struct rlimit lim {};
   if (getrlimit(RLIMIT_AS, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY)

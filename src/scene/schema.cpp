@@ -56,7 +56,7 @@ const std::vector<Field<SampleParams>>& sample_fields() {
   static const std::vector<Field<S>> f = {
       {"from", &S::from, any(), "a state file to start from instead of a gas"},
       {"replicate", &S::replicate, in(1, 64, "[]"), "with `from`: tile the state n x n x n times"},
-      {"particles", &S::particles, in(0, 1e8, "[]", "at most 10^8 beads"), "number of spheres of the gas (at least 2)"},
+      {"particles", &S::particles, in(0, kMaxParticles, "[]", "at most 10^8 beads"), "number of spheres of the gas (at least 2)"},
       {"diameter", &S::diameter, positive("m"), "mean diameter a (m)"},
       {"polydispersity", &S::polydispersity, in(0, 0.5, "[)"), "relative half-width of the uniform diameters"},
       {"density", &S::density, positive("kg/m^3"), "bead mass density (kg/m^3)"},
