@@ -137,34 +137,25 @@ void add_contact(const Snapshot& s, const Contact& k, const StiffnessOptions& op
 struct PivotedLLT : Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> {
   explicit PivotedLLT(const Eigen::SparseMatrix<double>& a) : Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>>(a) {}
   std::vector<double> pivots() const {
-    std::vector<double> d;
     const cholmod_factor* f = m_cholmodFactor;
-    if (f == nullptr || f->xtype != CHOLMOD_REAL) return d;
-    const auto* x = static_cast<const double*>(f->x);
-    if (f->is_super) {  // supernode s: columns super[s] ..; its block of nrow rows, column-major, from px[s]
-      const auto* super = static_cast<const SuiteSparse_long*>(f->super);
-      const auto* pi = static_cast<const SuiteSparse_long*>(f->pi);
-      const auto* px = static_cast<const SuiteSparse_long*>(f->px);
-      if (f->itype != CHOLMOD_LONG) {
-        const auto* super32 = static_cast<const int*>(f->super);
-        const auto* pi32 = static_cast<const int*>(f->pi);
-        const auto* px32 = static_cast<const int*>(f->px);
-        for (std::size_t sn = 0; sn < f->nsuper; ++sn) {
-          const long cols = super32[sn + 1] - super32[sn], rows = pi32[sn + 1] - pi32[sn];
-          for (long j = 0; j < cols; ++j) d.push_back(x[px32[sn] + j * rows + j] * x[px32[sn] + j * rows + j]);
-        }
-        return d;
-      }
-      for (std::size_t sn = 0; sn < f->nsuper; ++sn) {
-        const long cols = super[sn + 1] - super[sn], rows = pi[sn + 1] - pi[sn];
-        for (long j = 0; j < cols; ++j) d.push_back(x[px[sn] + j * rows + j] * x[px[sn] + j * rows + j]);
+    if (f == nullptr || f->xtype != CHOLMOD_REAL) return {};
+    return f->itype == CHOLMOD_LONG ? pivots_of<SuiteSparse_long>(*f) : pivots_of<int>(*f);
+  }
+
+ private:
+  // The factor's index arrays hold Index (int or SuiteSparse_long, as CHOLMOD chose).
+  template <class Index>
+  static std::vector<double> pivots_of(const cholmod_factor& f) {
+    std::vector<double> d;
+    const auto* x = static_cast<const double*>(f.x);
+    const auto at = [](const void* a, std::size_t k) { return static_cast<long>(static_cast<const Index*>(a)[k]); };
+    if (f.is_super) {  // supernode s: columns super[s] ..; its block of nrow rows, column-major, from px[s]
+      for (std::size_t sn = 0; sn < f.nsuper; ++sn) {
+        const long cols = at(f.super, sn + 1) - at(f.super, sn), rows = at(f.pi, sn + 1) - at(f.pi, sn);
+        for (long j = 0; j < cols; ++j) d.push_back(x[at(f.px, sn) + j * rows + j] * x[at(f.px, sn) + j * rows + j]);
       }
     } else {  // simplicial LL^T: each column's first entry is its diagonal
-      for (std::size_t j = 0; j < f->n; ++j) {
-        const long p = f->itype == CHOLMOD_LONG ? static_cast<const SuiteSparse_long*>(f->p)[j]
-                                                : static_cast<const int*>(f->p)[j];
-        d.push_back(x[p] * x[p]);
-      }
+      for (std::size_t j = 0; j < f.n; ++j) d.push_back(x[at(f.p, j)] * x[at(f.p, j)]);
     }
     return d;
   }
