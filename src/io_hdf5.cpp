@@ -13,9 +13,6 @@
 #include <optional>
 #include <vector>
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include "grainstate/io.hpp"
 
 namespace gs {
@@ -385,34 +382,6 @@ void write_state_groups(hid_t file, const Snapshot& s, const StateFileInfo& info
   }
 }
 
-// Writes `bytes` to `path`.tmp, syncs it and renames it into place; on any failure the .tmp is removed and IoError
-// names `path` (a file at `path` before stays as it was).
-void write_file_atomically(const std::string& path, const std::vector<unsigned char>& bytes) {
-  const std::string tmp = path + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw IoError(fmt::format("cannot create '{}': {}", tmp, std::strerror(errno)));
-  std::size_t done = 0;
-  int err = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      err = n < 0 ? errno : ENOSPC;
-      break;
-    }
-    done += static_cast<std::size_t>(n);
-  }
-  if (err == 0 && ::fsync(fd) != 0) err = errno;
-  if (::close(fd) != 0 && err == 0) err = errno;
-  std::error_code ec;
-  if (err == 0) std::filesystem::rename(tmp, path, ec);
-  if (err != 0 || ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw IoError(fmt::format("writing '{}' failed: {}", path, err != 0 ? std::strerror(err) : ec.message()));
-  }
-}
-
 // The file's own checksum, in its HDF5 user block (the first kUserBlock bytes, which HDF5 leaves to the
 // application): the magic line, then the FNV-1a of every byte after the block, in hex. The reader verifies it
 // before HDF5 parses anything, so a corrupted file is refused with a message rather than handed to a parser that
@@ -477,7 +446,8 @@ void write_atomically(const std::string& path, Fill&& fill) {
     if (H5Fget_file_image(file, image.data(), image.size()) != size)
       throw IoError(fmt::format("cannot take the image of the HDF5 file '{}'", path));
   }
-  write_file_atomically(path, with_file_checksum(image));
+  const auto bytes = with_file_checksum(image);
+  write_file_atomically(path, bytes.data(), bytes.size());
 }
 
 std::vector<double> flat(const std::vector<Vec3d>& v) {

@@ -1,34 +1,49 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include "grainstate/io.hpp"
 
 namespace gs {
 
-void write_text_file(const std::string& path, const std::string& text) {
+void write_file_atomically(const std::string& path, const void* data, std::size_t size) {
   const std::string tmp = path + ".tmp";
-  std::error_code ec;
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw IoError(fmt::format("cannot write '{}'", tmp));
-    out << text;
-    out.close();  // the last buffer goes out here: a full disk shows now
-    if (!out) {
-      std::filesystem::remove(tmp, ec);
-      throw IoError(fmt::format("writing '{}' failed (disk full or file size limit?)", path));
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) throw IoError(fmt::format("cannot create '{}': {}", tmp, std::strerror(errno)));
+  std::size_t done = 0;
+  int err = 0;
+  while (done < size) {
+    const ssize_t n = ::write(fd, static_cast<const char*>(data) + done, size - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      err = n < 0 ? errno : ENOSPC;
+      break;
     }
+    done += static_cast<std::size_t>(n);
   }
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::filesystem::remove(tmp);
-    throw IoError(fmt::format("cannot write '{}': {}", path, ec.message()));
+  if (err == 0 && ::fsync(fd) != 0) err = errno;
+  if (::close(fd) != 0 && err == 0) err = errno;
+  std::error_code ec;
+  if (err == 0) std::filesystem::rename(tmp, path, ec);
+  if (err != 0 || ec) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw IoError(fmt::format("writing '{}' failed: {}", path, err != 0 ? std::strerror(err) : ec.message()));
   }
+}
+
+void write_text_file(const std::string& path, const std::string& text) {
+  write_file_atomically(path, text.data(), text.size());
 }
 
 namespace {

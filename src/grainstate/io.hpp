@@ -86,8 +86,11 @@ void write_pvd(const std::string& path, const std::vector<VtkFrame>& frames, std
 // L_a |rate_a| exceeds every bead's speed is refused.
 void write_lammps_data(const std::string& path, const Snapshot& s);
 
-// Atomic text write.
-void write_text_file(const std::string& path, const std::string& text);
+// Atomic writes.
+// Writes `size` bytes to `path`.tmp, syncs it and renames it into place; on any failure the .tmp is removed and
+// IoError names `path` and the cause (a file at `path` before stays as it was).
+void write_file_atomically(const std::string& path, const void* data, std::size_t size);
+void write_text_file(const std::string& path, const std::string& text);  // the same for a text
 
 // CSV time series; the header is written on open. Rows are whole lines: flush() before a checkpoint makes
 // every row so far part of the file.
