@@ -71,7 +71,7 @@ const std::vector<std::string> kKeys = {
     "numerics.max_inertia_number", "numerics.max_overlap", "numerics.sort_interval", "numerics.backend",
     "equilibrium.force_tolerance", "equilibrium.stress_tolerance", "equilibrium.kinetic_tolerance",
     "equilibrium.check_interval", "stages.0.type", "stages.0.name", "stages.0.pressure", "stages.0.max_steps",
-    "stages.0.friction", "stages.0.damping_ratio", "stages.0.skin", "stages.0.max_inertia_number", "stages.0.save_state", "stages.0.factor",
+    "stages.0.friction", "stages.0.damping_ratio", "stages.0.skin", "stages.0.max_inertia_number", "stages.0.cell_mass_factor", "stages.0.save_state", "stages.0.factor",
     "stages.0.collisions_per_particle", "stages.0.velocity", "stages.0.stress_step", "stages.0.max_ratio",
     "stages.0.moduli", "stages.0.method", "stages.0.failure_strain", "output.log_interval", "output.vtk_interval",
     "output.progress_seconds", "output.checkpoint_interval", "sample.unknown_key", "numerics.nope"};

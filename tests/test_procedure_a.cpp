@@ -224,6 +224,53 @@ TEST(StageKeys, MaxInertiaNumberHoldsIntoLaterStagesAndAcrossAResume) {
   fs::remove_all(root);
 }
 
+// A stage's cell_mass_factor is the cell's inertia as numerics.cell_mass_factor is, from its stage on, across a
+// resume: A, then a dilation that sets it to 0.1, then a compression inheriting it is the run with numerics 0.1
+// from the start but A's stage given 1.0, bit for bit; the compression differs from the one with the numerics
+// mass; stopped in the compression and resumed, it is the uninterrupted run.
+TEST(StageKeys, CellMassFactorHoldsIntoLaterStagesAndAcrossAResume) {
+  namespace fs = std::filesystem;
+  const fs::path root = gs::testing::scratch_path("gs_stage_cell_mass");
+  fs::remove_all(root);
+  std::ifstream in(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml");
+  const std::string text = std::string(std::istreambuf_iterator<char>(in), {}) +
+                           "\n[[stages]]\ntype = \"dilate\"\nname = \"dilate\"\nfactor = 1.05\n"
+                           "cell_mass_factor = 0.1\n"
+                           "\n[[stages]]\ntype = \"compress\"\nname = \"again\"\npressure = 1.0e4\nmethod = \"damped\"\n";
+  const std::vector<std::string> common = {"sample.particles=80", "output.progress_seconds=0",
+                                           "numerics.cell_mass_factor=1.0"};
+  auto scene = [&](std::vector<std::string> extra) {
+    extra.insert(extra.begin(), common.begin(), common.end());
+    return gs::parse_scene(text, "three_stages", extra);
+  };
+  auto options = [&](const std::string& dir) {
+    gs::RunOptions o;
+    o.out_dir = (root / dir).string();
+    o.verbosity = gs::Verbosity::Quiet;
+    return o;
+  };
+  const auto full = gs::run_scene(scene({}), options("full"));
+  ASSERT_EQ(full.stages.size(), 3u);
+  const auto numerics = gs::run_scene(scene({"numerics.cell_mass_factor=0.1", "stages.0.cell_mass_factor=1.0"}),
+                                      options("numerics"));
+  const auto heavy = gs::run_scene(scene({"stages.1.cell_mass_factor=1.0"}), options("heavy"));
+  EXPECT_NE(heavy.stages[2].steps, full.stages[2].steps);  // the mass acts in the compression
+
+  auto part = options("part");
+  part.stop_after = full.final.state.step - full.stages[2].steps / 2;  // in the compression
+  EXPECT_THROW(gs::run_scene(scene({}), part), gs::RunStopped);
+  auto resumed = options("part");
+  resumed.resume = part.out_dir + "/checkpoint.h5";
+  const auto again = gs::run_scene(scene({}), resumed);
+  for (const auto* r : {&numerics, &again}) {
+    ASSERT_EQ(r->final.state.step, full.final.state.step);
+    for (std::size_t i = 0; i < full.final.state.particles.size(); ++i)
+      for (int k = 0; k < 3; ++k)
+        ASSERT_EQ(r->final.state.particles.position[i][k], full.final.state.particles.position[i][k]) << "bead " << i;
+  }
+  fs::remove_all(root);
+}
+
 // Any state file seeds a new scene: the particles and the cell are taken from it, the gas keys ignored.
 TEST(Restart, StateFileSeedsANewScene) {
   namespace fs = std::filesystem;

@@ -218,8 +218,8 @@ std::vector<StressVoigt> stress_path_targets(const StressPathParams& p, double p
 // component is held at fixed strain.
 double stress_path_scale(const StressPathParams& p, const StressVoigt& target, double pressure);
 
-// Stages run in order on one sample. Material overrides (friction, damping_ratio), the Verlet skin and the
-// strain-rate cap hold from their stage on.
+// Stages run in order on one sample. Material overrides (friction, damping_ratio), the Verlet skin, the
+// strain-rate cap and the cell's inertia hold from their stage on.
 struct StageParams {
   std::string name;
   std::size_t entry = 0;                // its [[stages]] entry in the scene file, the k of stages.k.KEY (a
@@ -228,6 +228,7 @@ struct StageParams {
   std::optional<double> damping_ratio;  // unset: unchanged
   std::optional<double> skin;           // Verlet skin / largest diameter; unset: unchanged
   std::optional<double> max_inertia_number;  // the cell's strain-rate cap (numerics'); unset: unchanged
+  std::optional<double> cell_mass_factor;    // the cell's inertia (numerics'); unset: unchanged
   bool save_state = false;              // write DIR/states/NAME.h5 at the end of the stage
   StageKindParams params;               // the kind and its own keys
   StageKind kind() const { return static_cast<StageKind>(params.index()); }

@@ -161,6 +161,7 @@ const std::vector<Field<StageParams>>& stage_fields() {
       {"skin", &S::skin, kSkinRange, "Verlet skin / largest diameter from this stage on"},
       {"max_inertia_number", &S::max_inertia_number, positive(),
        "numerics.max_inertia_number from this stage on"},
+      {"cell_mass_factor", &S::cell_mass_factor, positive(), "numerics.cell_mass_factor from this stage on"},
       {"save_state", &S::save_state, any(), "write DIR/states/NAME.h5 at the end of the stage"},
   };
   return f;
