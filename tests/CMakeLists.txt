@@ -84,7 +84,13 @@ if(GS_PYTEST_OK)
   add_test(NAME Python.Module COMMAND ${GS_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/python/tests)
   set_tests_properties(Python.Module PROPERTIES TIMEOUT 900 ENVIRONMENT
     "PYTHONPATH=${PROJECT_BINARY_DIR}/python;GRAINSTATE_CLI=$<TARGET_FILE:grainstate>;GRAINSTATE_SOURCE_DIR=${PROJECT_SOURCE_DIR};OMP_NUM_THREADS=2;MPLBACKEND=Agg")
+  # vis/protocol_map.py (the protocol maps of docs/validation.md) on made-up campaign folders
+  add_test(NAME Vis.ProtocolMap COMMAND ${GS_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+           ${CMAKE_CURRENT_SOURCE_DIR}/vis_protocol_map_test.py)
+  set_tests_properties(Vis.ProtocolMap PROPERTIES ENVIRONMENT "MPLBACKEND=Agg")
 else()
+  add_test(NAME Vis.ProtocolMap COMMAND sh -c "echo 'skipped: needs pytest (python3-pytest)'; exit 77")
+  set_tests_properties(Vis.ProtocolMap PROPERTIES SKIP_RETURN_CODE 77)
   add_test(NAME Python.Module COMMAND sh -c "echo 'skipped: the Python module needs pybind11 (Debian: pybind11-dev) and pytest (python3-pytest); tools/provision.sh installs both'; exit 77")
   set_tests_properties(Python.Module PROPERTIES SKIP_RETURN_CODE 77)
 endif()

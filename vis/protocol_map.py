@@ -10,7 +10,9 @@ across; DIR/map.md, the same numbers as a table, with for every point whether Ph
 letter's error bars widened by the point's own standard error, and V_P, V_S of the sound-speed sweeps (the run
 groups without a letter). Given the folders of protocol_C and protocol_D
 (and an A group in protocol_C), the letter's central finding is checked over every point: C as dense as A
-within 0.005 while its z* stays within 0.15 of the shipped D's.
+within 0.005 while its z* stays within 0.15 of D's, at every C point against the shipped D, at every D point
+against the shipped C, and at the pairs whose final compression is the same (the keys both maps vary, each the
+shipped value or the point's own, all equal).
 
 A parameter group is a run group whose matrix has a key besides sample.seed; the shipped group has only seeds.
 The shipped value of each key is read from the group's scene file. Runs that have not finished are left out.
@@ -46,7 +48,8 @@ def mean_sd(values):
 # A stage key that its stage leaves unset holds the value in force before it: here the scene-level key's (the
 # shipped recipes set each of these stage keys in one stage at most).
 STAGE_FALLBACK = {"max_inertia_number": "numerics.max_inertia_number", "damping_ratio": "material.damping_ratio",
-                  "friction": "material.friction", "skin": "numerics.skin"}
+                  "friction": "material.friction", "skin": "numerics.skin",
+                  "cell_mass_factor": "numerics.cell_mass_factor"}
 
 
 def scene_value(scene_file, key):
@@ -194,23 +197,66 @@ def draw(fig_path, name, letter_name, base_stats, by_param):
     plt.close(fig)
 
 
+def finding_table(title, head, rows, phi_a):
+    """Rows (label, C's stats, D's stats): the check at each, and how many hold."""
+    held = [(label, round(sc["phi"][0] - phi_a, 4) + 0.0, round(sc["z_star"][0] - sd["z_star"][0], 3) + 0.0)
+            for label, sc, sd in rows if sc and sd]
+    ok = [abs(dp) <= 0.005 and abs(dz) <= 0.15 for _, dp, dz in held]
+    lines = [f"{title}: holds at {sum(ok)} of {len(ok)} points", "", f"| {head} | Φ_C − Φ_A | z*_C − z*_D | holds |",
+             "|---|---:|---:|---|"]
+    lines += [f"| {label} | {dp:+.4f} | {dz:+.3f} | {'yes' if k else 'no'} |" for (label, dp, dz), k in zip(held, ok)]
+    return "\n".join(lines) + "\n"
+
+
+# The keys of a compression that C's last stage and D share (a stage key or its numerics/material key).
+COMPRESSION_KEYS = {"max_inertia_number", "damping_ratio", "cell_mass_factor"}
+
+
 def central_finding(maps):
-    """C as dense as A within 0.005 while its z* stays within 0.15 of the shipped D's, at every C point."""
+    """C as dense as A within 0.005 while its z* stays within 0.15 of D's: at every C point against the shipped D,
+    at every D point against the shipped C, and at the pairs whose final compression is the same: the keys of
+    COMPRESSION_KEYS that both maps vary all equal, each the shipped value or the point's own."""
     c, d = maps.get("C"), maps.get("D")
-    if not c or not d or not d["base"]:
+    if not c or not d or not d["base"] or not c["base"]:
         return ""
     a_vals = c["points"].get(("A", None, None))
     if not a_vals:
         return ""
     phi_a = mean_sd(a_vals["phi"])[0]
-    z_d = d["base"]["z_star"][0]
-    rows = [("shipped", c["base"])] + [(f"{param} = {v}", s) for param, p in c["by_param"].items() for v, s in p["rows"]]
-    held = [(label, s["phi"][0] - phi_a, s["z_star"][0] - z_d) for label, s in rows if s]
-    ok = [abs(dp) <= 0.005 and abs(dz) <= 0.15 for _, dp, dz in held]
-    lines = [f"C against A (Φ {phi_a:.4f}) and the shipped D (z* {z_d:.3f}): holds at {sum(ok)} of {len(ok)} points", "",
-             "| C point | Φ_C − Φ_A | z*_C − z*_D | holds |", "|---|---:|---:|---|"]
-    lines += [f"| {label} | {dp:+.4f} | {dz:+.3f} | {'yes' if k else 'no'} |" for (label, dp, dz), k in zip(held, ok)]
-    return "\n".join(lines) + "\n"
+
+    def points(m):
+        return [("shipped", None, None, m["base"])] + [(f"{param} = {v}", param, v, s)
+                                                      for param, p in m["by_param"].items() for v, s in p["rows"]]
+
+    c_points, d_points = points(c), points(d)
+    tables = [
+        finding_table(f"Every C point against A (Φ {phi_a:.4f}) and the shipped D (z* {d['base']['z_star'][0]:.3f})",
+                      "C point", [(label, s, d["base"]) for label, _, _, s in c_points], phi_a),
+        finding_table(f"The shipped C (Φ {c['base']['phi'][0]:.4f}, z* {c['base']['z_star'][0]:.3f}) against every D "
+                      "point", "D point", [(label, c["base"], s) for label, _, _, s in d_points[1:]], phi_a),
+    ]
+    last = lambda param: param.split(".")[-1]  # noqa: E731
+    shared = {last(k) for k in c["by_param"]} & {last(k) for k in d["by_param"]} & COMPRESSION_KEYS
+
+    def compression(m, param, value):
+        """The shared keys' values at a point (None: the point varies another key)."""
+        values = {last(k): p["shipped"] for k, p in m["by_param"].items() if last(k) in shared}
+        if param is not None:
+            if last(param) not in shared:
+                return None
+            values[last(param)] = value
+        return values
+
+    pairs = []
+    for c_label, c_param, c_value, sc in c_points:
+        for d_label, d_param, d_value, sd in d_points:
+            cc, dc = compression(c, c_param, c_value), compression(d, d_param, d_value)
+            if cc is not None and cc == dc and (c_param or d_param):
+                pairs.append((f"C {c_label} / D {d_label}", sc, sd))
+    if pairs:
+        tables.append(finding_table("C and D with the same final compression (" + ", ".join(sorted(shared)) + ")",
+                                    "C point / D point", pairs, phi_a))
+    return "\n".join(tables)
 
 
 def sound_speeds(d, campaign):
@@ -229,6 +275,18 @@ def sound_speeds(d, campaign):
     return "\n".join(lines) + "\n" if lines else ""
 
 
+def run_time(d, campaign):
+    """How many runs have finished and the sum of their wall times (each run's own process, one thread)."""
+    seconds, n = 0.0, 0
+    for r in campaign["runs"]:
+        path = os.path.join(d, r["dir"], "summary.json")
+        if r["state"] in ("done", "skipped") and os.path.exists(path):
+            with open(path) as f:
+                seconds += json.load(f).get("wall_seconds", 0.0)
+            n += 1
+    return f"{n} runs finished; their wall times add up to {seconds / 3600:.2f} h\n"
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("dirs", nargs="+")
@@ -240,10 +298,10 @@ def main():
         letter_name, base_stats, by_param = describe(campaign, groups, points)
         table = write_table(d, campaign["campaign"], letter_name, base_stats, by_param)
         sound = sound_speeds(d, campaign)
-        if sound:
-            with open(os.path.join(d, "map.md"), "a") as f:
-                f.write("\n" + sound)
-        print(table + ("\n" + sound if sound else ""))
+        cost = run_time(d, campaign)
+        with open(os.path.join(d, "map.md"), "a") as f:
+            f.write(("\n" + sound if sound else "") + "\n" + cost)
+        print(table + ("\n" + sound if sound else "") + "\n" + cost)
         maps[letter_name] = {"points": points, "base": base_stats, "by_param": by_param}
         figs = args.figures or os.path.join(d, "figures")
         os.makedirs(figs, exist_ok=True)
