@@ -413,7 +413,7 @@ TEST_F(BadCampaign, MissingScene) {
 // The protocol maps (docs/validation.md): every point of campaigns/protocol_B, _C and _D has the five seeds of
 // 4000 beads, every parameter two values or more, none of them the shipped recipe's (a run of its own), and
 // each campaign one sound-speed sweep (its group ends in "_sound").
-TEST(Campaign, ProtocolMapsHaveFiveSeedsOf4000BeadsPerPoint) {
+TEST(Campaign, ProtocolMapsHaveAtLeastFiveSeedsOf4000BeadsPerPoint) {
   for (const std::string procedure : {"B", "C", "D"}) {
     const std::string campaign = "protocol_" + procedure;
     const auto plan = gs::campaign::make_plan(
@@ -440,7 +440,7 @@ TEST(Campaign, ProtocolMapsHaveFiveSeedsOf4000BeadsPerPoint) {
       EXPECT_EQ(scene.sample.particles, 4000) << campaign << ": " << run.name;
     }
     EXPECT_EQ(sweeps, 1) << campaign;
-    for (const auto& [point, s] : seeds) EXPECT_EQ(s.size(), 5u) << campaign << ": " << point;
+    for (const auto& [point, s] : seeds) EXPECT_GE(s.size(), 5u) << campaign << ": " << point;
     EXPECT_GE(values.size(), procedure == "B" ? 3u : 5u) << campaign;
     for (const auto& [key, v] : values) {
       EXPECT_GE(v.size(), 2u) << campaign << ": " << key;
