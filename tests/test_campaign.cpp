@@ -410,7 +410,22 @@ TEST_F(BadCampaign, MissingScene) {
 
 }  // namespace
 
-// The protocol maps (docs/validation.md): every point of campaigns/protocol_B, _C and _D has the five seeds of
+// Every shipped campaign (campaigns/*.toml) plans, and every run's scene parses: a key or value that a scene or
+// campaign no longer takes fails here, not hours into a campaign.
+TEST(Campaign, EveryShippedCampaignPlansAndItsScenesParse) {
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(GRAINSTATE_SOURCE_DIR) + "/campaigns")) {
+    if (entry.path().extension() != ".toml") continue;
+    ++files;
+    const auto plan = gs::campaign::make_plan(gs::campaign::parse_campaign(entry.path().string()),
+                                              gs::testing::scratch_path("gs_campaign_shipped").string());
+    EXPECT_FALSE(plan.runs.empty()) << entry.path();
+    for (const auto& run : plan.runs) EXPECT_NO_THROW(gs::parse_scene(run.scene_text, run.name)) << run.name;
+  }
+  EXPECT_GE(files, 8);
+}
+
+// The protocol maps (docs/validation.md): every point of campaigns/protocol_B, _C and _D has five seeds or more of
 // 4000 beads, every parameter two values or more, none of them the shipped recipe's (a run of its own), and
 // each campaign one sound-speed sweep (its group ends in "_sound").
 TEST(Campaign, ProtocolMapsHaveAtLeastFiveSeedsOf4000BeadsPerPoint) {

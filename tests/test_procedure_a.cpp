@@ -104,6 +104,18 @@ TEST(ProcedureC, VibratedSampleKeepsDensityLosesContacts) {
               r.measurements.backbone.rattler_fraction);
 }
 
+// Procedure C's final compression moves a cell a tenth of the sample's mass (docs/validation.md, "Protocol maps"),
+// in both of its scenes, and only there: procedure_C.toml's A stage is procedure_A.toml's cell.
+TEST(ProcedureC, BothScenesCompressWithATenthOfTheSamplesMass) {
+  for (const char* name : {"procedure_C.toml", "vibrate.toml"}) {
+    const auto c = gs::load_scene(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/" + name, {});
+    EXPECT_EQ(c.numerics.cell_mass_factor, 1.0) << name;
+    ASSERT_TRUE(c.stages.back().cell_mass_factor) << name;
+    EXPECT_EQ(*c.stages.back().cell_mass_factor, 0.1) << name;
+    for (std::size_t i = 0; i + 1 < c.stages.size(); ++i) EXPECT_FALSE(c.stages[i].cell_mass_factor) << name << " " << i;
+  }
+}
+
 // Procedure D (its shipped method: damped compression, then FIRE): a cold gas compressed with mu = 0.3 is loose
 // and poorly coordinated.
 TEST(ProcedureD, FrictionalCompressionIsLooseAndPoorlyCoordinated) {
