@@ -191,96 +191,91 @@ TEST(StageKeys, MaxInertiaNumberCapsTheCellFromItsStageOn) {
   EXPECT_GT(c.steps, a.steps + a.steps / 2);
 }
 
+namespace {
+
+// Procedure A on 80 beads, then a dilation that sets a stage key, then a compression inheriting it: the stage
+// keys' tests run it into folders under one scratch root, also stopped halfway through the compression and
+// resumed.
+class ThreeStages {
+ public:
+  ThreeStages(const std::string& name, const std::string& dilate_key, const std::string& compress_keys,
+              std::vector<std::string> common)
+      : root_(gs::testing::scratch_path(name)), common_(std::move(common)) {
+    std::filesystem::remove_all(root_);
+    std::ifstream in(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml");
+    text_ = std::string(std::istreambuf_iterator<char>(in), {}) +
+            "\n[[stages]]\ntype = \"dilate\"\nname = \"dilate\"\nfactor = 1.05\n" + dilate_key +
+            "\n\n[[stages]]\ntype = \"compress\"\nname = \"again\"\npressure = 1.0e4\n" + compress_keys;
+    common_.insert(common_.end(), {"sample.particles=80", "output.progress_seconds=0"});
+  }
+  ~ThreeStages() { std::filesystem::remove_all(root_); }
+
+  gs::RunResult run(std::vector<std::string> extra, const std::string& dir) const {
+    return gs::run_scene(scene(std::move(extra)), options(dir));
+  }
+  // The scene as given, stopped halfway through the compression of `full` (its run) and resumed.
+  gs::RunResult stopped_and_resumed(const gs::RunResult& full) const {
+    auto part = options("part");
+    part.stop_after = full.final.state.step - full.stages[2].steps / 2;
+    EXPECT_THROW(gs::run_scene(scene({}), part), gs::RunStopped);
+    auto resumed = options("part");
+    resumed.resume = part.out_dir + "/checkpoint.h5";
+    return gs::run_scene(scene({}), resumed);
+  }
+
+ private:
+  gs::Scene scene(std::vector<std::string> extra) const {
+    extra.insert(extra.begin(), common_.begin(), common_.end());
+    return gs::parse_scene(text_, "three_stages", extra);
+  }
+  gs::RunOptions options(const std::string& dir) const {
+    gs::RunOptions o;
+    o.out_dir = (root_ / dir).string();
+    o.verbosity = gs::Verbosity::Quiet;
+    return o;
+  }
+  std::filesystem::path root_;
+  std::vector<std::string> common_;
+  std::string text_;
+};
+
+void expect_same_final_state(const gs::RunResult& r, const gs::RunResult& full) {
+  ASSERT_EQ(r.final.state.step, full.final.state.step);
+  for (std::size_t i = 0; i < full.final.state.particles.size(); ++i)
+    for (int k = 0; k < 3; ++k)
+      ASSERT_EQ(r.final.state.particles.position[i][k], full.final.state.particles.position[i][k]) << "bead " << i;
+}
+
+}  // namespace
+
 // Given in a stage, max_inertia_number holds in the stages after it, and a run resumed in such a stage keeps it:
 // A, then a dilation that sets the cap to 0.003, then a compression inheriting it is the run with the cap also
 // given to the compression, bit for bit (and not the run with 0.01 there); stopped in the compression and
 // resumed, it is the uninterrupted run.
 TEST(StageKeys, MaxInertiaNumberHoldsIntoLaterStagesAndAcrossAResume) {
-  namespace fs = std::filesystem;
-  const fs::path root = gs::testing::scratch_path("gs_stage_rate_cap");
-  fs::remove_all(root);
-  std::ifstream in(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml");
-  const std::string text = std::string(std::istreambuf_iterator<char>(in), {}) +
-                           "\n[[stages]]\ntype = \"dilate\"\nname = \"dilate\"\nfactor = 1.05\n"
-                           "max_inertia_number = 0.003\n"
-                           "\n[[stages]]\ntype = \"compress\"\nname = \"again\"\npressure = 1.0e4\n";
-  const std::vector<std::string> common = {"sample.particles=80", "output.progress_seconds=0"};
-  auto scene = [&](std::vector<std::string> extra) {
-    extra.insert(extra.begin(), common.begin(), common.end());
-    return gs::parse_scene(text, "three_stages", extra);
-  };
-  auto options = [&](const std::string& dir) {
-    gs::RunOptions o;
-    o.out_dir = (root / dir).string();
-    o.verbosity = gs::Verbosity::Quiet;
-    return o;
-  };
-  const auto full = gs::run_scene(scene({}), options("full"));
+  const ThreeStages runs("gs_stage_rate_cap", "max_inertia_number = 0.003", "", {});
+  const auto full = runs.run({}, "full");
   ASSERT_EQ(full.stages.size(), 3u);
-  const auto given = gs::run_scene(scene({"stages.2.max_inertia_number=0.003"}), options("given"));
-  const auto faster = gs::run_scene(scene({"stages.2.max_inertia_number=0.01"}), options("faster"));
+  const auto faster = runs.run({"stages.2.max_inertia_number=0.01"}, "faster");
   EXPECT_NE(faster.stages[2].steps, full.stages[2].steps);  // the cap binds in the compression
-
-  auto part = options("part");
-  part.stop_after = full.final.state.step - full.stages[2].steps / 2;  // in the compression
-  EXPECT_THROW(gs::run_scene(scene({}), part), gs::RunStopped);
-  auto resumed = options("part");
-  resumed.resume = part.out_dir + "/checkpoint.h5";
-  const auto again = gs::run_scene(scene({}), resumed);
-  for (const auto* r : {&given, &again}) {
-    ASSERT_EQ(r->final.state.step, full.final.state.step);
-    for (std::size_t i = 0; i < full.final.state.particles.size(); ++i)
-      for (int k = 0; k < 3; ++k)
-        ASSERT_EQ(r->final.state.particles.position[i][k], full.final.state.particles.position[i][k]) << "bead " << i;
-  }
-  fs::remove_all(root);
+  expect_same_final_state(runs.run({"stages.2.max_inertia_number=0.003"}, "given"), full);
+  expect_same_final_state(runs.stopped_and_resumed(full), full);
 }
 
 // A stage's cell_mass_factor is the cell's inertia as numerics.cell_mass_factor is, from its stage on, across a
-// resume: A, then a dilation that sets it to 0.1, then a compression inheriting it is the run with numerics 0.1
-// from the start but A's stage given 1.0, bit for bit; the compression differs from the one with the numerics
-// mass; stopped in the compression and resumed, it is the uninterrupted run.
+// resume: A, then a dilation that sets it to 0.1, then a damped compression inheriting it is the run with
+// numerics 0.1 from the start but A's stage given 1.0, bit for bit; the compression differs from the one with
+// the cell of the sample's mass; stopped in the compression and resumed, it is the uninterrupted run.
 TEST(StageKeys, CellMassFactorHoldsIntoLaterStagesAndAcrossAResume) {
-  namespace fs = std::filesystem;
-  const fs::path root = gs::testing::scratch_path("gs_stage_cell_mass");
-  fs::remove_all(root);
-  std::ifstream in(std::string(GRAINSTATE_SOURCE_DIR) + "/scenes/procedure_A.toml");
-  const std::string text = std::string(std::istreambuf_iterator<char>(in), {}) +
-                           "\n[[stages]]\ntype = \"dilate\"\nname = \"dilate\"\nfactor = 1.05\n"
-                           "cell_mass_factor = 0.1\n"
-                           "\n[[stages]]\ntype = \"compress\"\nname = \"again\"\npressure = 1.0e4\nmethod = \"damped\"\n";
-  const std::vector<std::string> common = {"sample.particles=80", "output.progress_seconds=0",
-                                           "numerics.cell_mass_factor=1.0"};
-  auto scene = [&](std::vector<std::string> extra) {
-    extra.insert(extra.begin(), common.begin(), common.end());
-    return gs::parse_scene(text, "three_stages", extra);
-  };
-  auto options = [&](const std::string& dir) {
-    gs::RunOptions o;
-    o.out_dir = (root / dir).string();
-    o.verbosity = gs::Verbosity::Quiet;
-    return o;
-  };
-  const auto full = gs::run_scene(scene({}), options("full"));
+  const ThreeStages runs("gs_stage_cell_mass", "cell_mass_factor = 0.1", "method = \"damped\"\n",
+                         {"numerics.cell_mass_factor=1.0"});
+  const auto full = runs.run({}, "full");
   ASSERT_EQ(full.stages.size(), 3u);
-  const auto numerics = gs::run_scene(scene({"numerics.cell_mass_factor=0.1", "stages.0.cell_mass_factor=1.0"}),
-                                      options("numerics"));
-  const auto heavy = gs::run_scene(scene({"stages.1.cell_mass_factor=1.0"}), options("heavy"));
+  const auto heavy = runs.run({"stages.1.cell_mass_factor=1.0"}, "heavy");
   EXPECT_NE(heavy.stages[2].steps, full.stages[2].steps);  // the mass acts in the compression
-
-  auto part = options("part");
-  part.stop_after = full.final.state.step - full.stages[2].steps / 2;  // in the compression
-  EXPECT_THROW(gs::run_scene(scene({}), part), gs::RunStopped);
-  auto resumed = options("part");
-  resumed.resume = part.out_dir + "/checkpoint.h5";
-  const auto again = gs::run_scene(scene({}), resumed);
-  for (const auto* r : {&numerics, &again}) {
-    ASSERT_EQ(r->final.state.step, full.final.state.step);
-    for (std::size_t i = 0; i < full.final.state.particles.size(); ++i)
-      for (int k = 0; k < 3; ++k)
-        ASSERT_EQ(r->final.state.particles.position[i][k], full.final.state.particles.position[i][k]) << "bead " << i;
-  }
-  fs::remove_all(root);
+  expect_same_final_state(runs.run({"numerics.cell_mass_factor=0.1", "stages.0.cell_mass_factor=1.0"}, "numerics"),
+                          full);
+  expect_same_final_state(runs.stopped_and_resumed(full), full);
 }
 
 // Any state file seeds a new scene: the particles and the cell are taken from it, the gas keys ignored.
