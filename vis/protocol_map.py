@@ -235,7 +235,9 @@ def central_finding(maps):
         finding_table(f"The shipped C (Φ {c['base']['phi'][0]:.4f}, z* {c['base']['z_star'][0]:.3f}) against every D "
                       "point", "D point", [(label, c["base"], s) for label, _, _, s in d_points[1:]], phi_a),
     ]
-    last = lambda param: param.split(".")[-1]  # noqa: E731
+    def last(param):
+        return param.split(".")[-1]
+
     shared = {last(k) for k in c["by_param"]} & {last(k) for k in d["by_param"]} & COMPRESSION_KEYS
 
     def compression(m, param, value):
@@ -276,7 +278,7 @@ def sound_speeds(d, campaign):
 
 
 def run_time(d, campaign):
-    """How many runs have finished and the sum of their wall times (each run's own process, one thread)."""
+    """How many runs have finished and the sum of their wall times (each summary.json's wall_seconds)."""
     seconds, n = 0.0, 0
     for r in campaign["runs"]:
         path = os.path.join(d, r["dir"], "summary.json")
