@@ -43,7 +43,7 @@ void enter_stage(RunContext& ctx, const StageParams& stage) {
   if (stage.damping_ratio) ctx.material.damping_ratio = *stage.damping_ratio;
   if (stage.skin) ctx.use_skin(*stage.skin);
   if (stage.max_inertia_number) ctx.max_inertia_number = *stage.max_inertia_number;
-  if (stage.cell_mass_factor) ctx.config.cell.mass = *stage.cell_mass_factor * ctx.scales.m_total;
+  if (stage.cell_mass_factor) ctx.use_cell_mass(*stage.cell_mass_factor);
 }
 
 void replay_stage(RunContext& ctx, const StageParams& stage) {

@@ -158,7 +158,7 @@ RunContext::RunContext(const Scene& s, const RunOptions& o, Start start)
   config.backend = options.backend.empty() ? num.backend : options.backend;
   config.threads = options.threads;
   config.max_team = options.max_team;
-  config.cell.mass = num.cell_mass_factor * scales.m_total;
+  use_cell_mass(num.cell_mass_factor);
   config.cell.damping = num.cell_damping;
   check_time_steps(scene, scales);
   config.time_step = stable_time_step(scene, scales, target, 0.0);

@@ -89,6 +89,9 @@ class RunContext {
   // The Verlet skin from now on, a fraction of the largest diameter (numerics.skin, a stage's `skin`): of
   // config, so of every engine built later; the live engine's is the caller's to set (Engine::set_skin).
   void use_skin(double fraction) { config.skin = fraction * 2.0 * scales.r_max; }
+  // The cell's inertia from now on, in units of the sample's mass (numerics.cell_mass_factor, a stage's
+  // cell_mass_factor): of config.cell, so of the stress controls made from it (stress_control).
+  void use_cell_mass(double factor) { config.cell.mass = factor * scales.m_total; }
   // The cap on the cell's strain rates, as an inertia number (numerics.max_inertia_number, a stage's
   // max_inertia_number), for the stress controls made from now on.
   double max_inertia_number = 0;
