@@ -240,21 +240,21 @@ def central_finding(maps):
 
     shared = {last(k) for k in c["by_param"]} & {last(k) for k in d["by_param"]} & COMPRESSION_KEYS
 
-    def compression(m, param, value):
-        """The shared keys' values at a point (None: the point varies another key)."""
-        values = {last(k): p["shipped"] for k, p in m["by_param"].items() if last(k) in shared}
-        if param is not None:
-            if last(param) not in shared:
-                return None
-            values[last(param)] = value
-        return values
+    def compressions(m, points):
+        """Each point's shared keys' values: the shipped ones with the point's own (None: it varies another key)."""
+        shipped = {last(k): p["shipped"] for k, p in m["by_param"].items() if last(k) in shared}
+        out = []
+        for _, param, value, _ in points:
+            if param is None:
+                out.append(shipped)
+            else:
+                out.append({**shipped, last(param): value} if last(param) in shared else None)
+        return out
 
-    pairs = []
-    for c_label, c_param, c_value, sc in c_points:
-        for d_label, d_param, d_value, sd in d_points:
-            cc, dc = compression(c, c_param, c_value), compression(d, d_param, d_value)
-            if cc is not None and cc == dc and (c_param or d_param):
-                pairs.append((f"C {c_label} / D {d_label}", sc, sd))
+    pairs = [(f"C {c_label} / D {d_label}", sc, sd)
+             for (c_label, c_param, _, sc), cc in zip(c_points, compressions(c, c_points))
+             for (d_label, d_param, _, sd), dc in zip(d_points, compressions(d, d_points))
+             if cc is not None and cc == dc and (c_param or d_param)]
     if pairs:
         tables.append(finding_table("C and D with the same final compression (" + ", ".join(sorted(shared)) + ")",
                                     "C point / D point", pairs, phi_a))
